@@ -1,0 +1,49 @@
+//! The `taratura` command line: `serve` and the scripting subcommands (JSON on stdout).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub mod serve;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "taratura",
+    version,
+    about = "Guided calibration of LEMI-025 fluxgate magnetometers"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the server: API, live stream and the bundled web interface.
+    Serve(serve::ServeArgs),
+}
+
+/// Parses the command line, runs the subcommand, and turns an error into one line on stderr
+/// and a non-zero exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Serve(args) => serve::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("taratura: {}", one_line(&err));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line: scripts read stderr line by line.
+fn one_line(err: &anyhow::Error) -> String {
+    err.chain()
+        .map(|cause| cause.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
+        .replace('\n', " ")
+}

@@ -1,0 +1,15 @@
+//! Calibration core of Taratura.
+//!
+//! Everything here is pure: no I/O, no clock, no async runtime. The same code runs in the
+//! server and, compiled to `wasm32-unknown-unknown`, in the operator's browser, so both sides
+//! always agree on every number shown.
+
+pub mod api;
+pub mod axis;
+pub mod math;
+
+pub use axis::Axis;
+
+/// Version of the calibration core, shown by the server and the browser so that an operator
+/// can see both run the same math.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
