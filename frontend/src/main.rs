@@ -1,1 +1,11 @@
-fn main() {}
+//! Taratura's browser app: guides the operator, shows live data, coefficients and history.
+
+mod api;
+mod app;
+mod components;
+mod pages;
+
+fn main() {
+    console_error_panic_hook::set_once();
+    leptos::mount::mount_to_body(app::App);
+}

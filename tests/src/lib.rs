@@ -1,1 +1,33 @@
-//! Helpers for the black-box tests: start the real `taratura` binary, find tools.
+//! Helpers for the black-box tests: start the real `taratura` binary and drive a real browser.
+
+pub mod browser;
+pub mod server;
+
+use std::path::PathBuf;
+
+/// The workspace root (the folder with the top-level `Cargo.toml`).
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+/// Where failing tests leave screenshots and logs: `target/test-artifacts/<name>/`.
+pub fn artifacts_dir(test_name: &str) -> PathBuf {
+    let dir = workspace_root()
+        .join("target")
+        .join("test-artifacts")
+        .join(test_name);
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}
+
+/// A free TCP port on loopback (bound and released; good enough for tests that start a
+/// program on it right away).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("no free port on 127.0.0.1")
+}

@@ -1,0 +1,39 @@
+# Taratura — the two commands are `make run` and `make test`; both set up what is missing.
+SHELL := /bin/bash
+CARGO ?= cargo
+LISTEN ?= 127.0.0.1:8025
+
+.PHONY: setup ui build run test lint fmt clean
+
+setup:
+	@scripts/setup
+
+# The front end bundle (dist/), optimised; the server embeds it in release builds.
+ui: setup
+	@echo "== building the front end (trunk, wasm32) =="
+	@time scripts/with-wasm trunk build --release
+
+build: ui
+	@echo "== building target/release/taratura =="
+	@time $(CARGO) build --release -p taratura-server
+	@ls -l target/release/taratura dist/*.wasm
+
+run: build
+	target/release/taratura serve --listen $(LISTEN)
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	scripts/with-wasm clippy
+
+test: build
+	@echo "== lint =="
+	@$(MAKE) --no-print-directory lint
+	@echo "== tests (unit, integration, browser) =="
+	TARATURA_BIN=$(CURDIR)/target/release/taratura $(CARGO) test --workspace
+
+fmt:
+	$(CARGO) fmt --all
+
+clean:
+	rm -rf target dist

@@ -1,0 +1,42 @@
+//! The app shell: title, navigation between the pages, and the router.
+
+use leptos::prelude::*;
+use leptos_router::components::{A, Route, Router, Routes};
+use leptos_router::path;
+
+use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
+
+/// The pages, in the order of the navigation bar.
+const PAGES: [(&str, &str); 5] = [
+    ("/", "Live"),
+    ("/calibrate", "Calibrate"),
+    ("/coefficients", "Coefficients"),
+    ("/history", "History"),
+    ("/compare", "Compare"),
+];
+
+#[component]
+pub fn App() -> impl IntoView {
+    view! {
+        <Router>
+            <header class="topbar">
+                <h1>"Taratura"</h1>
+                <nav class="pages">
+                    {PAGES
+                        .into_iter()
+                        .map(|(href, label)| view! { <A href=href exact=true>{label}</A> })
+                        .collect_view()}
+                </nav>
+            </header>
+            <main>
+                <Routes fallback=NotFound>
+                    <Route path=path!("/") view=Live />
+                    <Route path=path!("/calibrate") view=Calibrate />
+                    <Route path=path!("/coefficients") view=Coefficients />
+                    <Route path=path!("/history") view=History />
+                    <Route path=path!("/compare") view=Compare />
+                </Routes>
+            </main>
+        </Router>
+    }
+}

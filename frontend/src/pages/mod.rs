@@ -1,0 +1,57 @@
+//! One component per page of the navigation.
+
+use leptos::prelude::*;
+
+use crate::components::HealthPanel;
+
+/// Live data from the instrument (the stream arrives with the instrument link).
+#[component]
+pub fn Live() -> impl IntoView {
+    view! {
+        <HealthPanel />
+        <Placeholder what="Live instrument data" />
+    }
+}
+
+/// The guided calibration procedure.
+#[component]
+pub fn Calibrate() -> impl IntoView {
+    view! { <Placeholder what="The guided calibration procedure" /> }
+}
+
+/// The instrument's coefficients and `.def` files.
+#[component]
+pub fn Coefficients() -> impl IntoView {
+    view! { <Placeholder what="Coefficients" /> }
+}
+
+/// Coefficient history across instruments and observatories.
+#[component]
+pub fn History() -> impl IntoView {
+    view! { <Placeholder what="Coefficient history" /> }
+}
+
+/// Part 3: comparison against a reference vector magnetometer.
+#[component]
+pub fn Compare() -> impl IntoView {
+    view! { <Placeholder what="Comparison with a reference magnetometer" /> }
+}
+
+#[component]
+pub fn NotFound() -> impl IntoView {
+    view! { <section class="panel"><h2>"Page not found"</h2></section> }
+}
+
+/// A page whose feature has not been built yet says so plainly.
+#[component]
+fn Placeholder(
+    /// What the page will show.
+    what: &'static str,
+) -> impl IntoView {
+    view! {
+        <section class="panel">
+            <h2>{what}</h2>
+            <p class="muted">"Not available in this version yet."</p>
+        </section>
+    }
+}
