@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod decode;
 pub mod serve;
 
 #[derive(Debug, Parser)]
@@ -21,6 +22,9 @@ pub struct Cli {
 pub enum Command {
     /// Run the server: API, live stream and the bundled web interface.
     Serve(serve::ServeArgs),
+    /// Decode a raw LEMI-025 capture or a LemiBin recording to JSON Lines (one line per sample,
+    /// then one line of statistics).
+    Decode(decode::DecodeArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -29,6 +33,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::Decode(args) => decode::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
