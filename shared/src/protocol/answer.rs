@@ -30,6 +30,7 @@ pub enum RecorderState {
 }
 
 impl RecorderState {
+    /// The state of its wire byte, if it is 0 or 1.
     pub const fn from_byte(byte: u8) -> Option<Self> {
         match byte {
             0 => Some(RecorderState::Menu),
@@ -37,6 +38,7 @@ impl RecorderState {
             _ => None,
         }
     }
+    /// Its wire byte.
     pub const fn byte(self) -> u8 {
         match self {
             RecorderState::Menu => 0,
@@ -76,12 +78,15 @@ impl GpsPosition {
             }),
         }
     }
+    /// The 5 latitude bytes as sent.
     pub fn latitude_bcd(&self) -> [u8; 5] {
         self.latitude
     }
+    /// The 6 longitude bytes as sent.
     pub fn longitude_bcd(&self) -> [u8; 6] {
         self.longitude
     }
+    /// The 3 altitude bytes as sent.
     pub fn altitude_bcd(&self) -> [u8; 3] {
         self.altitude
     }
@@ -104,7 +109,10 @@ impl GpsPosition {
 pub enum Answer {
     /// 0x30: `3F 30 '0' '2' '5' ' ' SN`. The serial number byte is kept as sent (whether it is
     /// binary or BCD is not documented).
-    Config { serial_number: u8 },
+    Config {
+        /// The byte after the model marker.
+        serial_number: u8,
+    },
     /// 0x31: the instrument clock.
     Time(InstrumentTime),
     /// 0x32: the echo of the time that was set.
@@ -113,9 +121,11 @@ pub enum Answer {
     AcquisitionModeSet(AcquisitionMode),
     /// 0x34: `3F 34 00 mode UIN×10 mode1`.
     Coefficients1 {
+        /// Where the instrument stores data.
         mode: AcquisitionMode,
         /// Supply voltage in tenths of a volt.
         supply_raw: u8,
+        /// Menu or recording.
         state: RecorderState,
     },
     /// 0x35: `3F 35`, coefficients 2 stored.
@@ -129,7 +139,12 @@ pub enum Answer {
     Started,
     /// 0x3A: flash card size in MB and free space (percent in the data frame; the unit here is
     /// not documented).
-    Flash { size_mb: u16, free: u8 },
+    Flash {
+        /// Card size in MB.
+        size_mb: u16,
+        /// Free space as reported.
+        free: u8,
+    },
 }
 
 /// Why bytes are not the expected answer. Offsets are byte positions in the answer.

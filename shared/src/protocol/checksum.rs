@@ -76,6 +76,7 @@ impl std::fmt::Display for ChecksumAlgorithm {
     "unknown check-sum setting {given:?}: expected ignore, sum8, sum8-station, xor8, xor8-station or neg-sum8"
 )]
 pub struct UnknownChecksum {
+    /// What was given.
     pub given: String,
 }
 

@@ -26,21 +26,33 @@ pub const COEFFICIENTS2_NAMES: [&str; COEFFICIENTS2_LEN] = [
 /// The command codes of the protocol sheet.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum CommandCode {
+    /// Read the configuration (model and serial number).
     ReadConfig = 0x30,
+    /// Read the instrument clock.
     ReadTime = 0x31,
+    /// Set the instrument clock.
     SetTime = 0x32,
     /// Set coefficients 1: the acquisition mode.
     SetCoefficients1 = 0x33,
+    /// Read coefficients 1: mode, supply voltage, menu/recording.
     ReadCoefficients1 = 0x34,
     /// Set coefficients 2: the 20-float block.
     SetCoefficients2 = 0x35,
+    /// Read coefficients 2: the 20-float block.
     ReadCoefficients2 = 0x36,
+    /// Read the GPS position.
     ReadGps = 0x37,
+    /// Stop acquisition (no answer).
     StopAcquisition = 0x38,
+    /// Start acquisition.
     StartAcquisition = 0x39,
+    /// Check the flash card: size and free space.
     CheckFlash = 0x3A,
+    /// Set the X compensation DAC (no answer).
     SetDacX = 0x3D,
+    /// Set the Y compensation DAC (no answer).
     SetDacY = 0x3E,
+    /// Set the Z compensation DAC (no answer).
     SetDacZ = 0x3F,
 }
 
@@ -182,23 +194,33 @@ impl std::fmt::Display for CommandCode {
 /// A command with its payload.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Command {
+    /// 0x30.
     ReadConfig,
+    /// 0x31.
     ReadTime,
     /// Set the instrument clock.
     SetTime(InstrumentTime),
     /// Set coefficients 1: where the instrument stores data.
     SetAcquisitionMode(AcquisitionMode),
+    /// 0x34.
     ReadCoefficients1,
     /// Set coefficients 2: the 20 floats in protocol order ([`COEFFICIENTS2_NAMES`]).
     SetCoefficients2([f32; COEFFICIENTS2_LEN]),
+    /// 0x36.
     ReadCoefficients2,
+    /// 0x37.
     ReadGps,
+    /// 0x38.
     StopAcquisition,
+    /// 0x39.
     StartAcquisition,
+    /// 0x3A.
     CheckFlash,
-    /// Set the compensation DAC of an axis to a code.
+    /// 0x3D/0x3E/0x3F: set the compensation DAC of an axis to a code.
     SetDac {
+        /// Which DAC.
         axis: Axis,
+        /// The new code (int16 LE on the wire).
         code: i16,
     },
 }
@@ -229,6 +251,7 @@ pub enum CommandError {
 }
 
 impl Command {
+    /// Its command code.
     pub fn code(&self) -> CommandCode {
         match self {
             Command::ReadConfig => CommandCode::ReadConfig,

@@ -110,12 +110,19 @@ impl LemiBinHeader {
 /// When the PC received a frame, as the record stores it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PcTime {
+    /// Year − 2000.
     pub year_since_2000: i16,
+    /// Month, 1‥=12.
     pub month: i16,
+    /// Day of the month.
     pub day: i16,
+    /// Hour (UTC).
     pub hour: i16,
+    /// Minute.
     pub minute: i16,
+    /// Second.
     pub second: i16,
+    /// Microseconds within the second.
     pub microsecond: u32,
 }
 
@@ -191,7 +198,9 @@ impl PcTime {
 /// One record: a frame and when the PC received it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LemiBinRecord {
+    /// The frame as received.
     pub frame: DataFrame,
+    /// When the PC received it.
     pub pc_time: PcTime,
 }
 
@@ -239,6 +248,7 @@ impl<'a> LemiBinReader<'a> {
         Self::with_plausibility(bytes, Plausibility::default())
     }
 
+    /// [`Self::new`] with other plausibility limits for the frames.
     pub fn with_plausibility(
         bytes: &'a [u8],
         plausibility: Plausibility,
@@ -252,6 +262,7 @@ impl<'a> LemiBinReader<'a> {
         })
     }
 
+    /// The file's header.
     pub fn header(&self) -> &LemiBinHeader {
         &self.header
     }

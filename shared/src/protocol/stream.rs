@@ -78,6 +78,7 @@ impl Default for FrameDecoder {
 }
 
 impl FrameDecoder {
+    /// A decoder with these settings and zeroed stats.
     pub fn new(config: DecoderConfig) -> Self {
         Self {
             config,
@@ -88,10 +89,12 @@ impl FrameDecoder {
         }
     }
 
+    /// Its settings.
     pub fn config(&self) -> &DecoderConfig {
         &self.config
     }
 
+    /// Counters so far.
     pub fn stats(&self) -> DecoderStats {
         self.stats
     }

@@ -145,18 +145,23 @@ impl InstrumentTime {
     pub const fn year(&self) -> u16 {
         2000 + self.year as u16
     }
+    /// Month as sent (1‥=12 in a calendar time).
     pub const fn month(&self) -> u8 {
         self.month
     }
+    /// Day of the month as sent.
     pub const fn day(&self) -> u8 {
         self.day
     }
+    /// Hour as sent.
     pub const fn hour(&self) -> u8 {
         self.hour
     }
+    /// Minute as sent.
     pub const fn minute(&self) -> u8 {
         self.minute
     }
+    /// Second as sent.
     pub const fn second(&self) -> u8 {
         self.second
     }
