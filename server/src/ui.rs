@@ -83,7 +83,12 @@ fn mime_for(path: &str) -> String {
         Some("js") => "text/javascript; charset=utf-8".into(),
         Some("html") => "text/html; charset=utf-8".into(),
         Some("css") => "text/css; charset=utf-8".into(),
-        _ => rust_embed::utils::FileEntry::default_mime(path),
+        Some("svg") => "image/svg+xml".into(),
+        Some("json") => "application/json".into(),
+        Some("png") => "image/png".into(),
+        Some("ico") => "image/x-icon".into(),
+        // rust-embed 8.14 has no public guess-by-name helper; unknown assets are plain bytes.
+        _ => "application/octet-stream".into(),
     }
 }
 
