@@ -6,6 +6,7 @@
 
 pub mod api;
 pub mod axis;
+pub mod coefficients;
 pub mod math;
 
 pub use axis::Axis;
