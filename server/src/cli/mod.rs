@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod def;
+pub mod iaga;
 pub mod serve;
 
 #[derive(Debug, Parser)]
@@ -21,6 +23,10 @@ pub struct Cli {
 pub enum Command {
     /// Run the server: API, live stream and the bundled web interface.
     Serve(serve::ServeArgs),
+    /// Vendor .def coefficient files: show as JSON, write from JSON.
+    Def(def::DefArgs),
+    /// IAGA-2002 files: statistics.
+    Iaga(iaga::IagaArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -29,6 +35,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::Def(args) => def::run(args),
+        Command::Iaga(args) => iaga::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

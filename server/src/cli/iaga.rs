@@ -1,0 +1,119 @@
+//! `taratura iaga stats FILE`: summary statistics of an IAGA-2002 file as JSON.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use chrono::{DateTime, SecondsFormat, Utc};
+use clap::{Args, Subcommand};
+use serde_json::{Map, Value, json};
+use taratura_shared::iaga::{IagaStats, iaga_stats};
+
+#[derive(Debug, Args)]
+pub struct IagaArgs {
+    #[command(subcommand)]
+    pub command: IagaCommand,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum IagaCommand {
+    /// Print station, record count, channels, time span, cadence and per-channel missing
+    /// count, mean, min and max of an IAGA-2002 file.
+    Stats {
+        /// The IAGA-2002 file (.min, .sec, …).
+        file: PathBuf,
+    },
+}
+
+pub fn run(args: IagaArgs) -> anyhow::Result<()> {
+    match args.command {
+        IagaCommand::Stats { file } => {
+            let bytes =
+                std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
+            let json = stats_json(&bytes).with_context(|| file.display().to_string())?;
+            println!("{json}");
+        }
+    }
+    Ok(())
+}
+
+/// The JSON of `taratura iaga stats` for the bytes of an IAGA-2002 file.
+pub fn stats_json(bytes: &[u8]) -> anyhow::Result<Value> {
+    Ok(to_json(&iaga_stats(bytes)?))
+}
+
+fn iso(time: Option<DateTime<Utc>>) -> Value {
+    match time {
+        Some(time) => Value::from(time.to_rfc3339_opts(SecondsFormat::AutoSi, true)),
+        None => Value::Null,
+    }
+}
+
+fn to_json(stats: &IagaStats) -> Value {
+    let per_channel: Map<String, Value> = stats
+        .per_channel
+        .iter()
+        .map(|channel| {
+            (
+                channel.element.clone(),
+                json!({
+                    "missing": channel.missing,
+                    "mean": channel.mean,
+                    "min": channel.min,
+                    "max": channel.max,
+                }),
+            )
+        })
+        .collect();
+    json!({
+        "station": stats.station,
+        "records": stats.records,
+        "channels": stats.channels,
+        "start": iso(stats.start),
+        "end": iso(stats.end),
+        "cadence_s": stats.cadence_s,
+        "per_channel": per_channel,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = " IAGA CODE              TST                                          |
+DATE       TIME         DOY     TSTH      TSTD      TSTZ      TSTF   |
+2020-01-01 00:00:00.000 001         1.00      5.00  99999.00  88888.00
+2020-01-01 00:00:01.500 001         2.00     -5.00  99999.00  88888.00
+";
+
+    #[test]
+    fn stats_json_layout() {
+        let json = stats_json(TEXT.as_bytes()).expect("valid");
+        assert_eq!(
+            json,
+            json!({
+                "station": "TST",
+                "records": 2,
+                "channels": ["H", "D", "Z", "F"],
+                "start": "2020-01-01T00:00:00Z",
+                "end": "2020-01-01T00:00:01.500Z",
+                "cadence_s": 1.5,
+                "per_channel": {
+                    "H": {"missing": 0, "mean": 1.5, "min": 1.0, "max": 2.0},
+                    "D": {"missing": 0, "mean": 0.0, "min": -5.0, "max": 5.0},
+                    "Z": {"missing": 2, "mean": null, "min": null, "max": null},
+                    "F": {"missing": 2, "mean": null, "min": null, "max": null},
+                }
+            })
+        );
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let text = format!("{TEXT}2020-01-01 00:00:02.000 001 1 2 x 4\n");
+        let err = stats_json(text.as_bytes()).expect_err("bad number");
+        assert_eq!(
+            err.to_string(),
+            "line 5: bad number \"x\" for element Z (column 6)"
+        );
+    }
+}
