@@ -6,6 +6,8 @@
 
 pub mod api;
 pub mod axis;
+pub mod coefficients;
+pub mod iaga;
 pub mod math;
 pub mod protocol;
 

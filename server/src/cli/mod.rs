@@ -5,6 +5,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 pub mod decode;
+pub mod def;
+pub mod iaga;
 pub mod serve;
 
 #[derive(Debug, Parser)]
@@ -25,6 +27,10 @@ pub enum Command {
     /// Decode a raw LEMI-025 capture or a LemiBin recording to JSON Lines (one line per sample,
     /// then one line of statistics).
     Decode(decode::DecodeArgs),
+    /// Vendor .def coefficient files: show as JSON, write from JSON.
+    Def(def::DefArgs),
+    /// IAGA-2002 files: statistics.
+    Iaga(iaga::IagaArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -34,6 +40,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Serve(args) => serve::run(args),
         Command::Decode(args) => decode::run(args),
+        Command::Def(args) => def::run(args),
+        Command::Iaga(args) => iaga::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
