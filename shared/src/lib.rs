@@ -7,6 +7,7 @@
 pub mod api;
 pub mod axis;
 pub mod math;
+pub mod procedure;
 pub mod settings;
 
 pub use axis::Axis;

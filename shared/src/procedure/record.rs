@@ -1,0 +1,110 @@
+//! What the procedure keeps: one record per completed step, enough to recompute and audit
+//! every number later.
+
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+
+use super::event::Observation;
+use super::per_axis::PerAxis;
+use super::precondition::Coefficient;
+use super::step::StepId;
+use crate::math::k1::{K1Measurement, K1Result};
+use crate::math::k2::{K2Iteration, K2StepPlan};
+use crate::math::window::WindowStats;
+
+/// An operator's confirmation and the observation it was checked on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConfirmRecord {
+    pub time: DateTime<Utc>,
+    pub observation: Option<Observation>,
+}
+
+/// A nulled part-1 position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PositionRecord {
+    /// UT time of the measurement.
+    pub time: DateTime<Utc>,
+    /// DAC codes, instrument order.
+    pub dac: [i32; 3],
+    /// Settled reading windows, instrument order.
+    pub readings: [WindowStats; 3],
+}
+
+/// The reference field of an axis' two positions and the K1 it gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceRecord {
+    /// F windows of the parallel and antiparallel position.
+    pub windows: [WindowStats; 2],
+    /// The intervals they were taken over (centred on the positions' UT times).
+    pub intervals: [[DateTime<Utc>; 2]; 2],
+    /// What K1 was computed from.
+    pub measurement: K1Measurement,
+    /// K1, report's and refined, with its uncertainty.
+    pub k1: K1Result,
+}
+
+/// Part 1 of one axis.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct K1AxisRecord {
+    /// Alignment confirmations, parallel and antiparallel.
+    pub aligned: [Option<ConfirmRecord>; 2],
+    /// Nulled positions, parallel and antiparallel.
+    pub nulled: [Option<PositionRecord>; 2],
+    pub reference: Option<ReferenceRecord>,
+}
+
+/// Coefficients sent to the instrument (never discarded: the instrument keeps them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoefficientWrite {
+    pub time: DateTime<Utc>,
+    pub coefficient: Coefficient,
+    pub values: PerAxis<f64>,
+}
+
+/// DAC0 and the readings there, with the coefficients in force at the time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct K2BaselineRecord {
+    pub time: DateTime<Utc>,
+    pub dac0: [i32; 3],
+    pub readings: [WindowStats; 3],
+    pub k1: PerAxis<f64>,
+    pub k2: PerAxis<f64>,
+    /// DAC± and expected readings of each axis measured in this round.
+    pub plans: PerAxis<Option<K2StepPlan>>,
+}
+
+/// One round of part 2: a baseline, a K measurement of every axis not yet within tolerance,
+/// and the write of their new K2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct K2Round {
+    pub iteration: u32,
+    pub baseline: Option<K2BaselineRecord>,
+    pub measurements: PerAxis<Option<K2Iteration>>,
+    pub written: Option<CoefficientWrite>,
+}
+
+/// Part 3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ComparisonRecord {
+    Recorded {
+        start: DateTime<Utc>,
+        end: DateTime<Utc>,
+        note: String,
+    },
+    Skipped,
+}
+
+/// Why and when the procedure stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AbortRecord {
+    pub time: DateTime<Utc>,
+    pub reason: String,
+}
+
+/// A re-measurement: the step asked for and the records it discarded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RemeasureRecord {
+    pub step: StepId,
+    pub discarded: Vec<StepId>,
+}
