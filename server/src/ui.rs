@@ -83,7 +83,7 @@ fn mime_for(path: &str) -> String {
         Some("js") => "text/javascript; charset=utf-8".into(),
         Some("html") => "text/html; charset=utf-8".into(),
         Some("css") => "text/css; charset=utf-8".into(),
-        _ => rust_embed::utils::FileEntry::default_mime(path),
+        _ => mime_guess::from_path(path).first_or_octet_stream().to_string(),
     }
 }
 
