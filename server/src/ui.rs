@@ -83,7 +83,9 @@ fn mime_for(path: &str) -> String {
         Some("js") => "text/javascript; charset=utf-8".into(),
         Some("html") => "text/html; charset=utf-8".into(),
         Some("css") => "text/css; charset=utf-8".into(),
-        _ => mime_guess::from_path(path).first_or_octet_stream().to_string(),
+        _ => mime_guess::from_path(path)
+            .first_or_octet_stream()
+            .to_string(),
     }
 }
 
