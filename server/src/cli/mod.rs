@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod k1;
+pub mod k2;
 pub mod serve;
 
 #[derive(Debug, Parser)]
@@ -21,6 +23,10 @@ pub struct Cli {
 pub enum Command {
     /// Run the server: API, live stream and the bundled web interface.
     Serve(serve::ServeArgs),
+    /// K1 of one axis from the parallel/antiparallel measurement (JSON on stdout).
+    K1(k1::K1Args),
+    /// K and the new K2 of one axis from the DAC-step measurement (JSON on stdout).
+    K2(k2::K2Args),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -29,6 +35,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::K1(args) => k1::run(args),
+        Command::K2(args) => k2::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
