@@ -52,6 +52,10 @@ pub struct K1Args {
     /// Axis reading at DAC2, R2 (nT).
     #[arg(long, allow_hyphen_values = true, requires = "r1")]
     pub r2: Option<f64>,
+    /// Standard uncertainty of each residual reading (nT), e.g. the standard error of its
+    /// window; without it only the display resolution is counted for measured residuals.
+    #[arg(long = "r-u", requires = "r1")]
+    pub r_u: Option<f64>,
     /// Site difference ΔF = F(reference pillar) − F(sensor) (nT).
     #[arg(long = "delta-f", allow_hyphen_values = true)]
     pub delta_f: Option<f64>,
@@ -110,6 +114,13 @@ pub fn measurement(args: &K1Args) -> K1Measurement {
             .map(|(a, b)| [a.0, b.0]),
         uncertainty: K1UncertaintyInputs {
             reference_f,
+            // A standard uncertainty given directly is a spread of one sample.
+            reading: args.r_u.map(|u| {
+                [MeanSpread {
+                    std_dev_nt: u,
+                    count: 1,
+                }; 2]
+            }),
             site_difference_u_nt: args.delta_f_u,
             null_max_nt: args.null_max,
             transverse_max_nt: args.transverse_max,
@@ -207,6 +218,21 @@ mod tests {
         let got = v["k1"].as_f64().expect("number");
         assert!((got - expected).abs() < 1e-12, "{got} vs {expected}");
         assert_eq!(v["corrections"].as_array().map(Vec::len), Some(3));
+    }
+
+    #[test]
+    fn residual_uncertainty_option_enters_the_null_term() {
+        let args = parse(&[
+            "--f1", "46000", "--f2", "46000", "--dac1", "-21000", "--dac2", "21000", "--r1", "0.2",
+            "--r2", "-0.1", "--r-u", "0.05",
+        ]);
+        let v = k1_json(&args).expect("valid");
+        let res = 0.01 / 12f64.sqrt();
+        let expected = (2.0 * (0.05f64 * 0.05 + res * res)).sqrt() / 42_000.0;
+        let got = v["uncertainty"]["null_residual"]["nt_per_code"]
+            .as_f64()
+            .expect("number");
+        assert!((got - expected).abs() < 1e-18, "{got} vs {expected}");
     }
 
     #[test]

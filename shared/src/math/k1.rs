@@ -220,8 +220,19 @@ pub fn k1_refined(m: &K1Measurement) -> Result<K1Result, MathError> {
         }
         None => 0.0,
     };
-    // Field magnitude at the sensor in each position.
+    // Field magnitude at the sensor in each position: a magnitude, so it must be positive.
     let at_sensor = [m.f_nt[0] - delta_f, m.f_nt[1] - delta_f];
+    for (p, f) in at_sensor.iter().enumerate() {
+        if *f <= 0.0 {
+            return Err(MathError::NotPositive {
+                name: [
+                    "field at the sensor, parallel",
+                    "field at the sensor, antiparallel",
+                ][p],
+                value: *f,
+            });
+        }
+    }
 
     let mut along = at_sensor;
     if let Some(transverse) = m.transverse_nt {
@@ -659,6 +670,21 @@ mod tests {
             got.uncertainty.combined_ppm < 0.1,
             "{}",
             got.uncertainty.combined_ppm
+        );
+    }
+
+    #[test]
+    fn non_positive_field_is_refused() {
+        let m = K1Measurement {
+            site_difference_nt: Some(10.0),
+            ..K1Measurement::plain(47_000.0, 5.0, -22_000, 22_000)
+        };
+        assert_eq!(
+            k1_refined(&m),
+            Err(MathError::NotPositive {
+                name: "field at the sensor, antiparallel",
+                value: -5.0
+            })
         );
     }
 

@@ -21,6 +21,8 @@ pub enum MathError {
     NotFinite { name: &'static str, value: f64 },
     #[error("{name} must not be negative ({value})")]
     Negative { name: &'static str, value: f64 },
+    #[error("{name} must be positive ({value} nT)")]
+    NotPositive { name: &'static str, value: f64 },
     #[error("{name} is zero: it divides the formula")]
     Zero { name: &'static str },
     #[error(

@@ -2,6 +2,7 @@
 //! means of a record).
 
 use super::precondition::{Precondition, PreconditionStatus};
+use super::round_index;
 use super::{Procedure, StepDirection, StepId};
 
 impl Procedure {
@@ -18,7 +19,7 @@ impl Procedure {
         let baseline_dac0 = match step {
             StepId::K2Measure { iteration, .. } => self
                 .k2_rounds
-                .get(iteration as usize - 1)
+                .get(round_index(iteration))
                 .and_then(|r| r.baseline.as_ref())
                 .map(|b| b.dac0),
             _ => None,

@@ -273,5 +273,10 @@ impl Procedure {
     }
 }
 
+/// Index in `k2_rounds` of round `iteration` (rounds count from 1; the plan never produces 0).
+pub(crate) fn round_index(iteration: u32) -> usize {
+    (iteration as usize).saturating_sub(1)
+}
+
 #[cfg(test)]
 mod tests;

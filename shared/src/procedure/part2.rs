@@ -5,6 +5,7 @@ use chrono::{DateTime, Utc};
 use super::part1::{math, means, relative_difference, require};
 use super::precondition::{Coefficient, Precondition};
 use super::record::{CoefficientWrite, ConfirmRecord, K2BaselineRecord, K2Round};
+use super::round_index;
 use super::{Confirmation, InputKind, PerAxis, Procedure, ProcedureError, StepDirection, StepId};
 use crate::Axis;
 use crate::math::k2::{K2IterationInput, k2_iteration, k2_step_plan};
@@ -72,7 +73,7 @@ impl Procedure {
             k2: self.k2_in_force(),
             plans,
         };
-        let index = iteration as usize - 1;
+        let index = round_index(iteration);
         if self.k2_rounds.len() == index {
             self.k2_rounds.push(K2Round {
                 iteration,
@@ -116,7 +117,7 @@ impl Procedure {
         let t = self.config.tolerances.clone();
         let baseline = self
             .k2_rounds
-            .get(iteration as usize - 1)
+            .get(round_index(iteration))
             .and_then(|r| r.baseline.clone())
             .ok_or_else(|| ProcedureError::MissingInput {
                 step,
@@ -159,7 +160,7 @@ impl Procedure {
             k_tolerance: t.k_tolerance,
         })
         .map_err(math(step))?;
-        if let Some(round) = self.k2_rounds.get_mut(iteration as usize - 1) {
+        if let Some(round) = self.k2_rounds.get_mut(round_index(iteration)) {
             *round.measurements.get_mut(axis) = Some(record);
         }
         Ok(())
@@ -174,7 +175,7 @@ impl Procedure {
         let step = StepId::WriteK2 { iteration };
         let limit = self.config.tolerances.coefficient_match_rel;
         let in_force = self.k2_in_force();
-        let Some(round) = self.k2_rounds.get(iteration as usize - 1) else {
+        let Some(round) = self.k2_rounds.get(round_index(iteration)) else {
             return Err(ProcedureError::MissingInput {
                 step,
                 input: InputKind::K2Measurement,
@@ -203,7 +204,7 @@ impl Procedure {
             values: written,
         };
         self.coefficient_writes.push(write.clone());
-        if let Some(round) = self.k2_rounds.get_mut(iteration as usize - 1) {
+        if let Some(round) = self.k2_rounds.get_mut(round_index(iteration)) {
             round.written = Some(write);
         }
         Ok(())

@@ -1,6 +1,7 @@
 //! What comes next: the first step of the plan without a record, and how to describe it.
 
 use super::precondition::Precondition;
+use super::round_index;
 use super::step::{InputKind, PreconditionSpec, Step};
 use super::{PerAxis, Position, Procedure, StepId};
 use crate::Axis;
@@ -143,7 +144,7 @@ impl Procedure {
         let k2_plan = match id {
             StepId::K2Measure { axis, iteration } => self
                 .k2_rounds
-                .get(iteration as usize - 1)
+                .get(round_index(iteration))
                 .and_then(|r| r.baseline.as_ref())
                 .and_then(|b| *b.plans.get(axis)),
             _ => None,
