@@ -9,7 +9,9 @@ pub mod axis;
 pub mod coefficients;
 pub mod iaga;
 pub mod math;
+pub mod procedure;
 pub mod protocol;
+pub mod settings;
 
 pub use axis::Axis;
 

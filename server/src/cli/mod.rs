@@ -7,6 +7,8 @@ use clap::{Parser, Subcommand};
 pub mod decode;
 pub mod def;
 pub mod iaga;
+pub mod k1;
+pub mod k2;
 pub mod serve;
 
 #[derive(Debug, Parser)]
@@ -31,6 +33,10 @@ pub enum Command {
     Def(def::DefArgs),
     /// IAGA-2002 files: statistics.
     Iaga(iaga::IagaArgs),
+    /// K1 of one axis from the parallel/antiparallel measurement (JSON on stdout).
+    K1(k1::K1Args),
+    /// K and the new K2 of one axis from the DAC-step measurement (JSON on stdout).
+    K2(k2::K2Args),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -42,6 +48,8 @@ pub fn main() -> ExitCode {
         Command::Decode(args) => decode::run(args),
         Command::Def(args) => def::run(args),
         Command::Iaga(args) => iaga::run(args),
+        Command::K1(args) => k1::run(args),
+        Command::K2(args) => k2::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
