@@ -1,4 +1,4 @@
-//! Types exchanged between the server and the browser (JSON over HTTP and WebSocket).
+//! `GET /api/health`.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,16 @@
+//! Types exchanged between the server and the browser (JSON over HTTP and WebSocket). Both
+//! sides compile these same definitions, so a field renamed here is renamed everywhere.
+
+pub mod audit;
+pub mod command;
+pub mod health;
+pub mod instrument;
+pub mod live;
+pub mod user;
+
+pub use audit::AuditEntry;
+pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
+pub use health::{Health, k1_check_value};
+pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
+pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
+pub use user::{Role, UserInfo};
