@@ -11,5 +11,6 @@ pub mod health;
 pub fn router() -> Router<Arc<AppState>> {
     Router::new()
         .merge(health::router())
+        .merge(crate::live::router())
         .fallback(crate::error::api_not_found)
 }

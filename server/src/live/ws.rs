@@ -1,0 +1,184 @@
+//! `GET /api/live`: the WebSocket end of the live stream.
+
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::State;
+use axum::extract::ws::{Message, WebSocketUpgrade};
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use futures::{Sink, SinkExt, Stream, StreamExt};
+use taratura_shared::api::LiveMessage;
+use tokio::sync::broadcast::{self, error::RecvError};
+
+use super::origin_allowed;
+use crate::AppState;
+use crate::error::ApiError;
+
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new().route("/live", get(upgrade))
+}
+
+async fn upgrade(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    ws: WebSocketUpgrade,
+) -> Response {
+    if !origin_allowed(&headers, &state.allowed_origins) {
+        tracing::warn!(origin = ?headers.get("origin"), "refused a WebSocket from a foreign origin");
+        return ApiError::Forbidden("WebSocket from a foreign origin refused".into())
+            .into_response();
+    }
+    let rx = state.live.subscribe();
+    let hello = state.live_hello();
+    ws.on_upgrade(move |socket| async move {
+        let (sink, stream) = socket.split();
+        if let Err(err) = forward(hello, rx, sink, stream).await {
+            tracing::debug!(error = %err, "live client went away");
+        }
+    })
+    .into_response()
+}
+
+/// Pumps the live stream to one client until it closes or the hub goes away.
+///
+/// Written against `Sink`/`Stream` so that tests drive it with channels. `hello` messages are
+/// sent first (the current status, so a new page shows the state at once).
+pub async fn forward<S, R, E>(
+    hello: Vec<Arc<str>>,
+    mut rx: broadcast::Receiver<Arc<str>>,
+    mut sink: S,
+    mut incoming: R,
+) -> Result<(), S::Error>
+where
+    S: Sink<Message> + Unpin,
+    R: Stream<Item = Result<Message, E>> + Unpin,
+{
+    for text in hello {
+        sink.send(Message::Text(text.as_ref().into())).await?;
+    }
+    loop {
+        tokio::select! {
+            message = rx.recv() => match message {
+                Ok(text) => sink.send(Message::Text(text.as_ref().into())).await?,
+                Err(RecvError::Lagged(missed)) => {
+                    let notice = LiveMessage::Lagged { missed };
+                    let json = serde_json::to_string(&notice).unwrap_or_default();
+                    sink.send(Message::Text(json.into())).await?;
+                }
+                Err(RecvError::Closed) => break,
+            },
+            frame = incoming.next() => match frame {
+                // The stream is one-way; a client message is only ever a ping or a close.
+                Some(Ok(Message::Close(_))) | Some(Err(_)) | None => break,
+                Some(Ok(_)) => {}
+            },
+        }
+    }
+    let _ = sink.send(Message::Close(None)).await;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use futures::channel::mpsc;
+
+    use super::*;
+    use crate::live::LiveHub;
+
+    fn text(m: &Message) -> String {
+        match m {
+            Message::Text(t) => t.to_string(),
+            other => panic!("not text: {other:?}"),
+        }
+    }
+
+    #[tokio::test]
+    async fn every_message_reaches_the_client_in_order_after_the_hello() {
+        let hub = LiveHub::new(16);
+        let rx = hub.subscribe();
+        let (sink, mut out) = mpsc::unbounded::<Message>();
+        let (_client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let task = tokio::spawn(forward(
+            vec![Arc::from("{\"hello\":1}")],
+            rx,
+            sink,
+            incoming,
+        ));
+        for missed in 1..=3 {
+            hub.publish(&LiveMessage::Lagged { missed });
+        }
+        assert_eq!(text(&out.next().await.expect("hello")), "{\"hello\":1}");
+        for missed in 1..=3 {
+            let got: LiveMessage =
+                serde_json::from_str(&text(&out.next().await.expect("message"))).expect("json");
+            assert_eq!(got, LiveMessage::Lagged { missed });
+        }
+        drop(hub);
+        assert!(matches!(out.next().await, Some(Message::Close(_))));
+        task.await.expect("task").expect("no sink error");
+    }
+
+    #[tokio::test]
+    async fn a_slow_client_loses_its_oldest_messages_and_is_told_how_many() {
+        let hub = LiveHub::new(4);
+        let rx = hub.subscribe();
+        // The client is not reading yet: publish 10 messages into a ring of 4.
+        for missed in 100..110 {
+            hub.publish(&LiveMessage::Lagged { missed });
+        }
+        let (sink, mut out) = mpsc::unbounded::<Message>();
+        let (_client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let _task = tokio::spawn(forward(Vec::new(), rx, sink, incoming));
+        let first: LiveMessage =
+            serde_json::from_str(&text(&out.next().await.expect("notice"))).expect("json");
+        assert_eq!(first, LiveMessage::Lagged { missed: 6 });
+        // Then the 4 newest, in order.
+        for missed in 106..110 {
+            let got: LiveMessage =
+                serde_json::from_str(&text(&out.next().await.expect("message"))).expect("json");
+            assert_eq!(got, LiveMessage::Lagged { missed });
+        }
+    }
+
+    #[tokio::test]
+    async fn a_stalled_client_does_not_hold_up_the_others() {
+        let hub = LiveHub::new(8);
+        // Stalled: a bounded sink nobody reads.
+        let (stalled_sink, _stalled_out) = mpsc::channel::<Message>(0);
+        let (_a, stalled_in) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let _stalled = tokio::spawn(forward(
+            Vec::new(),
+            hub.subscribe(),
+            stalled_sink,
+            stalled_in,
+        ));
+        let (sink, mut out) = mpsc::unbounded::<Message>();
+        let (_b, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let _ok = tokio::spawn(forward(Vec::new(), hub.subscribe(), sink, incoming));
+        for missed in 0..100 {
+            assert_eq!(
+                hub.publish(&LiveMessage::Lagged { missed }),
+                2,
+                "publish never blocks"
+            );
+            let got: LiveMessage =
+                serde_json::from_str(&text(&out.next().await.expect("message"))).expect("json");
+            assert_eq!(got, LiveMessage::Lagged { missed });
+        }
+    }
+
+    #[tokio::test]
+    async fn the_client_closing_ends_the_pump() {
+        let hub = LiveHub::new(4);
+        let (sink, _out) = mpsc::unbounded::<Message>();
+        let (client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let task = tokio::spawn(forward(Vec::new(), hub.subscribe(), sink, incoming));
+        client_tx
+            .unbounded_send(Ok(Message::Close(None)))
+            .expect("send close");
+        task.await.expect("task").expect("ok");
+        assert_eq!(hub.clients(), 0, "the client's place in the ring is gone");
+    }
+}
