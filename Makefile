@@ -23,7 +23,7 @@ run: build
 
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --workspace --exclude taratura-frontend --all-targets -- -D warnings
 	scripts/with-wasm clippy
 
 test: build

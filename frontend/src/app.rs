@@ -4,6 +4,7 @@ use leptos::prelude::*;
 use leptos_router::components::{A, Route, Router, Routes};
 use leptos_router::path;
 
+use crate::live::LiveFeed;
 use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
 
 /// The pages, in the order of the navigation bar.
@@ -17,6 +18,7 @@ const PAGES: [(&str, &str); 5] = [
 
 #[component]
 pub fn App() -> impl IntoView {
+    LiveFeed::provide();
     view! {
         <Router>
             <header class="topbar">

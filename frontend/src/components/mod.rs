@@ -1,5 +1,9 @@
 //! Components shared by several pages, one concern each.
 
 mod health_panel;
+mod status_panel;
+mod variation_chart;
 
 pub use health_panel::HealthPanel;
+pub use status_panel::StatusPanel;
+pub use variation_chart::VariationChart;

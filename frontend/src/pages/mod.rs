@@ -2,14 +2,20 @@
 
 use leptos::prelude::*;
 
-use crate::components::HealthPanel;
+use taratura_shared::Axis;
 
-/// Live data from the instrument (the stream arrives with the instrument link).
+use crate::components::{HealthPanel, StatusPanel, VariationChart};
+
+/// Live data from the instrument: its state and a plot per axis.
 #[component]
 pub fn Live() -> impl IntoView {
     view! {
+        <StatusPanel />
+        <section class="panel" id="charts">
+            <h2>"Variation, last minute"</h2>
+            {Axis::ALL.into_iter().map(|axis| view! { <VariationChart axis=axis /> }).collect_view()}
+        </section>
         <HealthPanel />
-        <Placeholder what="Live instrument data" />
     }
 }
 
