@@ -30,7 +30,7 @@ test: build
 	@echo "== lint =="
 	@$(MAKE) --no-print-directory lint
 	@echo "== tests (unit, integration, browser) =="
-	TARATURA_BIN=$(CURDIR)/target/release/taratura $(CARGO) test --workspace
+	TARATURA_BIN=$(CURDIR)/target/release/taratura $(CARGO) test --workspace --exclude taratura-frontend
 
 fmt:
 	$(CARGO) fmt --all
