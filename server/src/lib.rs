@@ -2,10 +2,12 @@
 
 pub mod api;
 pub mod app;
+pub mod auth;
 pub mod cli;
 pub mod error;
 pub mod serve;
 pub mod state;
+pub mod storage;
 pub mod ui;
 
 pub use app::app;

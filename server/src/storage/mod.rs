@@ -1,0 +1,77 @@
+//! Persistent state behind one trait: users, login sessions, the audit trail and coefficient
+//! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] is the implementation.
+
+use async_trait::async_trait;
+use chrono::TimeDelta;
+use taratura_shared::api::{AuditEntry, Role, UserInfo};
+
+mod error;
+pub mod sqlite;
+mod types;
+pub mod validate;
+
+#[cfg(test)]
+mod tests;
+
+pub use error::StorageError;
+pub use sqlite::SqliteStorage;
+pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
+
+/// File name of the database inside the data folder.
+pub const DATABASE_FILE: &str = "taratura.sqlite";
+
+/// Everything the server keeps across restarts. User names are matched without regard to
+/// ASCII case (`Anna` logs in as `anna`); results carry the name as created.
+#[async_trait]
+pub trait Storage: Send + Sync + 'static {
+    /// Creates a user; the password is checked ([`validate::check_password`]) and stored only
+    /// as an Argon2id hash.
+    async fn create_user(
+        &self,
+        name: &str,
+        role: Role,
+        password: &str,
+    ) -> Result<UserRecord, StorageError>;
+    async fn get_user(&self, name: &str) -> Result<Option<UserRecord>, StorageError>;
+    /// All users, by name.
+    async fn list_users(&self) -> Result<Vec<UserRecord>, StorageError>;
+    async fn count_users(&self) -> Result<u64, StorageError>;
+    /// Replaces a user's password and ends all of that user's login sessions.
+    async fn set_password(&self, name: &str, password: &str) -> Result<(), StorageError>;
+    /// The user, if `name` exists and `password` is theirs; `None` otherwise (which of the two
+    /// is not told, and costs the same time).
+    async fn verify_password(
+        &self,
+        name: &str,
+        password: &str,
+    ) -> Result<Option<UserInfo>, StorageError>;
+
+    /// Starts a login session for an existing user, valid for `lifetime`; returns the token
+    /// (only its hash is stored). Expired sessions are swept out on the way.
+    async fn create_session(&self, user: &str, lifetime: TimeDelta)
+    -> Result<String, StorageError>;
+    /// The user of a live (unexpired) session.
+    async fn user_for_session(&self, token: &str) -> Result<Option<UserInfo>, StorageError>;
+    /// Ends a session; true if it existed.
+    async fn delete_session(&self, token: &str) -> Result<bool, StorageError>;
+
+    /// Appends to the audit trail; returns the new entry's id (ids increase with time of append).
+    async fn append_audit(&self, entry: NewAuditEntry) -> Result<i64, StorageError>;
+    /// Up to `limit` entries, newest first, only those with id < `before_id` when given (paging).
+    async fn list_audit(
+        &self,
+        limit: u32,
+        before_id: Option<i64>,
+    ) -> Result<Vec<AuditEntry>, StorageError>;
+
+    /// Saves the coefficients of an instrument (JSON and `.def` text); returns the snapshot id.
+    /// Non-finite coefficients are refused ([`StorageError::Coefficients`]).
+    async fn save_snapshot(&self, snapshot: NewSnapshot) -> Result<i64, StorageError>;
+    async fn get_snapshot(&self, id: i64) -> Result<Option<CoefficientSnapshot>, StorageError>;
+    /// Up to `limit` snapshots of one instrument, newest first.
+    async fn list_snapshots(
+        &self,
+        instrument: &str,
+        limit: u32,
+    ) -> Result<Vec<CoefficientSnapshot>, StorageError>;
+}

@@ -1,0 +1,183 @@
+//! [`Storage`] on an embedded SQLite file (`<data-dir>/taratura.sqlite`), schema migrations
+//! compiled into the binary from `server/migrations/`.
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Duration;
+
+use async_trait::async_trait;
+use chrono::TimeDelta;
+use sqlx::SqlitePool;
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use taratura_shared::api::{AuditEntry, Role, UserInfo};
+
+use super::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, Storage, StorageError, UserRecord};
+
+mod audit;
+mod sessions;
+mod snapshots;
+mod users;
+
+/// How long a writer waits for another (e.g. `taratura user add` while the server runs).
+const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// The SQLite storage. Cheap to clone (a connection pool).
+#[derive(Debug, Clone)]
+pub struct SqliteStorage {
+    pool: SqlitePool,
+    path: Option<PathBuf>,
+}
+
+impl SqliteStorage {
+    /// Opens (creating the file and its parent folders if needed) and migrates the database
+    /// at `path`, in WAL mode.
+    pub async fn open(path: impl AsRef<Path>) -> Result<SqliteStorage, StorageError> {
+        let path = path.as_ref();
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|source| StorageError::CreateDir {
+                path: parent.to_path_buf(),
+                source,
+            })?;
+        }
+        let options = SqliteConnectOptions::new()
+            .filename(path)
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            // With WAL, NORMAL loses at most the last commits on power loss, never consistency.
+            .synchronous(SqliteSynchronous::Normal)
+            .foreign_keys(true)
+            .busy_timeout(BUSY_TIMEOUT);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(4)
+            .connect_with(options)
+            .await
+            .map_err(|source| StorageError::Open {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        Self::migrated(pool, Some(path.to_path_buf())).await
+    }
+
+    /// Like [`SqliteStorage::open`], but refuses to create a database that is not there yet
+    /// (for commands that only make sense on an existing one, so a mistyped `--data-dir` is
+    /// reported instead of silently starting afresh).
+    pub async fn open_existing(path: impl AsRef<Path>) -> Result<SqliteStorage, StorageError> {
+        let path = path.as_ref();
+        if !path.is_file() {
+            return Err(StorageError::NoDatabase(path.to_path_buf()));
+        }
+        Self::open(path).await
+    }
+
+    /// A private database in memory, gone when the storage is dropped (tests).
+    pub async fn in_memory() -> Result<SqliteStorage, StorageError> {
+        let options = SqliteConnectOptions::from_str("sqlite::memory:")?.foreign_keys(true);
+        // Every connection to `:memory:` is a different database: keep exactly one, forever.
+        let pool = SqlitePoolOptions::new()
+            .max_connections(1)
+            .min_connections(1)
+            .idle_timeout(None)
+            .max_lifetime(None)
+            .connect_with(options)
+            .await?;
+        Self::migrated(pool, None).await
+    }
+
+    async fn migrated(
+        pool: SqlitePool,
+        path: Option<PathBuf>,
+    ) -> Result<SqliteStorage, StorageError> {
+        sqlx::migrate!("./migrations").run(&pool).await?;
+        Ok(SqliteStorage { pool, path })
+    }
+
+    /// The database file, or `None` in memory.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// Waits for open connections to finish and closes them (all writes are on disk after).
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+}
+
+#[async_trait]
+impl Storage for SqliteStorage {
+    async fn create_user(
+        &self,
+        name: &str,
+        role: Role,
+        password: &str,
+    ) -> Result<UserRecord, StorageError> {
+        users::create(&self.pool, name, role, password).await
+    }
+
+    async fn get_user(&self, name: &str) -> Result<Option<UserRecord>, StorageError> {
+        users::get(&self.pool, name).await
+    }
+
+    async fn list_users(&self) -> Result<Vec<UserRecord>, StorageError> {
+        users::list(&self.pool).await
+    }
+
+    async fn count_users(&self) -> Result<u64, StorageError> {
+        users::count(&self.pool).await
+    }
+
+    async fn set_password(&self, name: &str, password: &str) -> Result<(), StorageError> {
+        users::set_password(&self.pool, name, password).await
+    }
+
+    async fn verify_password(
+        &self,
+        name: &str,
+        password: &str,
+    ) -> Result<Option<UserInfo>, StorageError> {
+        users::verify_password(&self.pool, name, password).await
+    }
+
+    async fn create_session(
+        &self,
+        user: &str,
+        lifetime: TimeDelta,
+    ) -> Result<String, StorageError> {
+        sessions::create(&self.pool, user, lifetime).await
+    }
+
+    async fn user_for_session(&self, token: &str) -> Result<Option<UserInfo>, StorageError> {
+        sessions::user_for(&self.pool, token).await
+    }
+
+    async fn delete_session(&self, token: &str) -> Result<bool, StorageError> {
+        sessions::delete(&self.pool, token).await
+    }
+
+    async fn append_audit(&self, entry: NewAuditEntry) -> Result<i64, StorageError> {
+        audit::append(&self.pool, entry).await
+    }
+
+    async fn list_audit(
+        &self,
+        limit: u32,
+        before_id: Option<i64>,
+    ) -> Result<Vec<AuditEntry>, StorageError> {
+        audit::list(&self.pool, limit, before_id).await
+    }
+
+    async fn save_snapshot(&self, snapshot: NewSnapshot) -> Result<i64, StorageError> {
+        snapshots::save(&self.pool, snapshot).await
+    }
+
+    async fn get_snapshot(&self, id: i64) -> Result<Option<CoefficientSnapshot>, StorageError> {
+        snapshots::get(&self.pool, id).await
+    }
+
+    async fn list_snapshots(
+        &self,
+        instrument: &str,
+        limit: u32,
+    ) -> Result<Vec<CoefficientSnapshot>, StorageError> {
+        snapshots::list(&self.pool, instrument, limit).await
+    }
+}

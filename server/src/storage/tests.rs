@@ -1,0 +1,453 @@
+//! One suite of behaviour, run against the in-memory database and a real file.
+
+use chrono::{DateTime, TimeDelta, TimeZone, Utc};
+use serde_json::json;
+use taratura_shared::api::{Role, UserInfo};
+use taratura_shared::coefficients::{Coefficients, write_def};
+
+use super::{DATABASE_FILE, NewAuditEntry, NewSnapshot, SqliteStorage, Storage, StorageError};
+
+const HOUR: TimeDelta = TimeDelta::hours(1);
+
+/// Runs `$suite(&dyn Storage)` once in memory and once on a file in a fresh temp folder.
+macro_rules! on_both_backends {
+    ($($suite:ident),* $(,)?) => {$(
+        mod $suite {
+            #[tokio::test]
+            async fn in_memory() {
+                let storage = super::SqliteStorage::in_memory().await.expect("in-memory database");
+                super::$suite(&storage).await;
+            }
+
+            #[tokio::test]
+            async fn on_file() {
+                let dir = tempfile::tempdir().expect("temp dir");
+                let path = dir.path().join(super::DATABASE_FILE);
+                let storage = super::SqliteStorage::open(&path).await.expect("database file");
+                super::$suite(&storage).await;
+                storage.close().await;
+            }
+        }
+    )*};
+}
+
+on_both_backends!(
+    users_are_created_listed_and_counted,
+    user_names_are_checked_and_unique_regardless_of_case,
+    passwords_verify_and_can_be_changed,
+    sessions_identify_their_user_until_deleted_or_expired,
+    changing_a_password_ends_the_users_sessions,
+    audit_entries_list_newest_first_with_paging,
+    snapshots_keep_exact_coefficients_and_def_text,
+);
+
+fn at(seconds: i64) -> DateTime<Utc> {
+    Utc.timestamp_opt(1_700_000_000 + seconds, 123_000_000)
+        .single()
+        .expect("valid time")
+}
+
+async fn users_are_created_listed_and_counted(storage: &dyn Storage) {
+    assert_eq!(storage.count_users().await.expect("count"), 0);
+    assert!(storage.list_users().await.expect("list").is_empty());
+    let before = Utc::now();
+    let zoe = storage
+        .create_user("zoe", Role::Observer, "zoe-password")
+        .await
+        .expect("create zoe");
+    let anna = storage
+        .create_user("anna", Role::Operator, "anna-password")
+        .await
+        .expect("create anna");
+    assert_eq!((zoe.name.as_str(), zoe.role), ("zoe", Role::Observer));
+    assert!(anna.created_at >= before && anna.created_at <= Utc::now());
+    assert_eq!(storage.count_users().await.expect("count"), 2);
+
+    let listed = storage.list_users().await.expect("list");
+    assert_eq!(listed, vec![anna.clone(), zoe.clone()], "sorted by name");
+    assert_eq!(storage.get_user("anna").await.expect("get"), Some(anna));
+    assert_eq!(
+        storage.get_user("ZOE").await.expect("get").map(|u| u.name),
+        Some("zoe".to_string())
+    );
+    assert_eq!(storage.get_user("bruno").await.expect("get"), None);
+}
+
+async fn user_names_are_checked_and_unique_regardless_of_case(storage: &dyn Storage) {
+    storage
+        .create_user("anna", Role::Operator, "anna-password")
+        .await
+        .expect("create");
+    let err = storage
+        .create_user("anna", Role::Observer, "other-password")
+        .await
+        .expect_err("duplicate");
+    assert_eq!(err.to_string(), "user 'anna' already exists");
+    let err = storage
+        .create_user("Anna", Role::Observer, "other-password")
+        .await
+        .expect_err("duplicate in another case");
+    assert!(
+        matches!(err, StorageError::UserExists(ref name) if name == "Anna"),
+        "{err}"
+    );
+
+    let err = storage
+        .create_user("anna rossi", Role::Observer, "long-enough")
+        .await
+        .expect_err("space in name");
+    assert!(err.to_string().contains("\"anna rossi\""), "{err}");
+    let err = storage
+        .create_user("bruno", Role::Observer, "short")
+        .await
+        .expect_err("short password");
+    assert_eq!(
+        err.to_string(),
+        "password too short: it needs at least 8 characters"
+    );
+    assert_eq!(storage.count_users().await.expect("count"), 1);
+}
+
+async fn passwords_verify_and_can_be_changed(storage: &dyn Storage) {
+    storage
+        .create_user("anna", Role::Operator, "first-password")
+        .await
+        .expect("create");
+    let anna = UserInfo {
+        name: "anna".into(),
+        role: Role::Operator,
+    };
+    let verify = |name: &'static str, password: &'static str| async move {
+        storage
+            .verify_password(name, password)
+            .await
+            .expect("verify")
+    };
+    assert_eq!(verify("anna", "first-password").await, Some(anna.clone()));
+    assert_eq!(verify("ANNA", "first-password").await, Some(anna.clone()));
+    assert_eq!(verify("anna", "First-password").await, None);
+    assert_eq!(verify("bruno", "first-password").await, None);
+
+    storage
+        .set_password("anna", "second-password")
+        .await
+        .expect("set password");
+    assert_eq!(verify("anna", "first-password").await, None);
+    assert_eq!(verify("anna", "second-password").await, Some(anna));
+
+    let err = storage
+        .set_password("bruno", "whatever-password")
+        .await
+        .expect_err("unknown user");
+    assert_eq!(err.to_string(), "no user 'bruno'");
+    let err = storage
+        .set_password("anna", "short")
+        .await
+        .expect_err("short password");
+    assert!(
+        matches!(err, StorageError::PasswordTooShort { min: 8 }),
+        "{err}"
+    );
+}
+
+async fn sessions_identify_their_user_until_deleted_or_expired(storage: &dyn Storage) {
+    storage
+        .create_user("anna", Role::Operator, "anna-password")
+        .await
+        .expect("create");
+    storage
+        .create_user("zoe", Role::Observer, "zoe-password")
+        .await
+        .expect("create");
+    // Logging in as `ANNA` makes a session of `anna`.
+    let anna_token = storage.create_session("ANNA", HOUR).await.expect("session");
+    let zoe_token = storage.create_session("zoe", HOUR).await.expect("session");
+    assert_ne!(anna_token, zoe_token);
+    let user =
+        |token: String| async move { storage.user_for_session(&token).await.expect("lookup") };
+    assert_eq!(
+        user(anna_token.clone()).await,
+        Some(UserInfo {
+            name: "anna".into(),
+            role: Role::Operator
+        })
+    );
+    assert_eq!(
+        user(zoe_token.clone()).await.map(|u| u.role),
+        Some(Role::Observer)
+    );
+    assert_eq!(user("f".repeat(64)).await, None, "unknown token");
+    assert_eq!(user("not a token".into()).await, None);
+
+    assert!(storage.delete_session(&anna_token).await.expect("delete"));
+    assert!(
+        !storage
+            .delete_session(&anna_token)
+            .await
+            .expect("delete again")
+    );
+    assert_eq!(user(anna_token).await, None);
+    assert!(user(zoe_token).await.is_some(), "other sessions live on");
+
+    let expired = storage
+        .create_session("anna", TimeDelta::seconds(-1))
+        .await
+        .expect("session");
+    assert_eq!(user(expired).await, None);
+
+    let err = storage
+        .create_session("bruno", HOUR)
+        .await
+        .expect_err("unknown user");
+    assert_eq!(err.to_string(), "no user 'bruno'");
+}
+
+async fn changing_a_password_ends_the_users_sessions(storage: &dyn Storage) {
+    for name in ["anna", "zoe"] {
+        storage
+            .create_user(name, Role::Operator, "some-password")
+            .await
+            .expect("create");
+    }
+    let anna = storage.create_session("anna", HOUR).await.expect("session");
+    let zoe = storage.create_session("zoe", HOUR).await.expect("session");
+    storage
+        .set_password("Anna", "new-password")
+        .await
+        .expect("set password");
+    assert_eq!(storage.user_for_session(&anna).await.expect("lookup"), None);
+    assert!(
+        storage
+            .user_for_session(&zoe)
+            .await
+            .expect("lookup")
+            .is_some()
+    );
+}
+
+fn audit(seconds: i64, user: &str, command: &str, ok: bool) -> NewAuditEntry {
+    NewAuditEntry {
+        time: at(seconds),
+        user: user.into(),
+        command: command.into(),
+        arguments: json!({ "axis": "z", "code": -1234, "nested": [1.5, null] }),
+        outcome: if ok {
+            "ok".into()
+        } else {
+            "timeout after 3 attempts".into()
+        },
+        ok,
+    }
+}
+
+async fn audit_entries_list_newest_first_with_paging(storage: &dyn Storage) {
+    assert!(storage.list_audit(10, None).await.expect("list").is_empty());
+    let mut ids = Vec::new();
+    for (i, command) in ["set_dac", "start_acquisition", "null", "set_time"]
+        .into_iter()
+        .enumerate()
+    {
+        let entry = audit(i as i64 * 60, "anna", command, i != 2);
+        ids.push(storage.append_audit(entry).await.expect("append"));
+    }
+    assert!(ids.windows(2).all(|pair| pair[0] < pair[1]), "{ids:?}");
+
+    let all = storage.list_audit(10, None).await.expect("list");
+    let commands: Vec<&str> = all.iter().map(|e| e.command.as_str()).collect();
+    assert_eq!(
+        commands,
+        ["set_time", "null", "start_acquisition", "set_dac"]
+    );
+    let null = &all[1];
+    assert_eq!(null.id, ids[2]);
+    assert_eq!(null.time, at(120));
+    assert_eq!(null.user, "anna");
+    assert!(!null.ok);
+    assert_eq!(null.outcome, "timeout after 3 attempts");
+    assert_eq!(null.arguments["code"], -1234);
+    assert_eq!(null.arguments["nested"], json!([1.5, null]));
+
+    let newest_two = storage.list_audit(2, None).await.expect("list");
+    assert_eq!(newest_two, all[..2].to_vec());
+    let older = storage
+        .list_audit(2, Some(newest_two[1].id))
+        .await
+        .expect("page");
+    assert_eq!(older, all[2..].to_vec());
+    assert!(
+        storage
+            .list_audit(2, Some(ids[0]))
+            .await
+            .expect("page")
+            .is_empty()
+    );
+    assert!(storage.list_audit(0, None).await.expect("list").is_empty());
+}
+
+fn snapshot(instrument: &str, seconds: i64, coefficients: Coefficients) -> NewSnapshot {
+    NewSnapshot {
+        instrument: instrument.into(),
+        time: at(seconds),
+        user: "anna".into(),
+        reason: "before write_coefficients".into(),
+        coefficients,
+    }
+}
+
+async fn snapshots_keep_exact_coefficients_and_def_text(storage: &dyn Storage) {
+    let seed = Coefficients::seed_example();
+    let mut changed = seed;
+    // A value with no short decimal form: must come back bit for bit.
+    changed.k1z = -2.149_644_613_265_990_3 + f64::EPSILON * 4.0;
+    let first = storage
+        .save_snapshot(snapshot("LVIV/120", 0, seed))
+        .await
+        .expect("save");
+    let other = storage
+        .save_snapshot(snapshot("DUR/099", 30, Coefficients::zero()))
+        .await
+        .expect("save");
+    let second = storage
+        .save_snapshot(snapshot("LVIV/120", 60, changed))
+        .await
+        .expect("save");
+
+    let stored = storage
+        .get_snapshot(second)
+        .await
+        .expect("get")
+        .expect("present");
+    assert_eq!(stored.id, second);
+    assert_eq!(stored.instrument, "LVIV/120");
+    assert_eq!(stored.time, at(60));
+    assert_eq!(stored.user, "anna");
+    assert_eq!(stored.reason, "before write_coefficients");
+    assert_eq!(stored.coefficients.k1z.to_bits(), changed.k1z.to_bits());
+    assert_eq!(stored.coefficients, changed);
+    assert_eq!(stored.def_text, write_def(&changed).expect("def"));
+
+    let lviv = storage.list_snapshots("LVIV/120", 10).await.expect("list");
+    assert_eq!(
+        lviv.iter().map(|s| s.id).collect::<Vec<_>>(),
+        [second, first]
+    );
+    assert_eq!(lviv[1].coefficients, seed);
+    let newest = storage.list_snapshots("LVIV/120", 1).await.expect("list");
+    assert_eq!(newest.len(), 1);
+    assert_eq!(newest[0].id, second);
+    let dur = storage.list_snapshots("DUR/099", 10).await.expect("list");
+    assert_eq!(dur.len(), 1);
+    assert_eq!(dur[0].id, other);
+    assert!(
+        storage
+            .list_snapshots("NONE/1", 10)
+            .await
+            .expect("list")
+            .is_empty()
+    );
+    assert!(
+        storage
+            .get_snapshot(second + 100)
+            .await
+            .expect("get")
+            .is_none()
+    );
+
+    let mut broken = seed;
+    broken.k2x = f64::NAN;
+    let err = storage
+        .save_snapshot(snapshot("LVIV/120", 90, broken))
+        .await
+        .expect_err("NaN refused");
+    assert!(matches!(err, StorageError::Coefficients(_)), "{err}");
+    assert!(err.to_string().contains("K2x"), "{err}");
+    assert_eq!(
+        storage
+            .list_snapshots("LVIV/120", 10)
+            .await
+            .expect("list")
+            .len(),
+        2
+    );
+}
+
+#[tokio::test]
+async fn a_database_file_keeps_everything_across_reopening() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // Parent folders are created.
+    let path = dir.path().join("data").join("site").join(DATABASE_FILE);
+    let storage = SqliteStorage::open(&path).await.expect("open");
+    assert_eq!(storage.path(), Some(path.as_path()));
+    storage
+        .create_user("anna", Role::Operator, "anna-password")
+        .await
+        .expect("create");
+    let token = storage.create_session("anna", HOUR).await.expect("session");
+    let audit_id = storage
+        .append_audit(audit(0, "anna", "set_dac", true))
+        .await
+        .expect("append");
+    let snapshot_id = storage
+        .save_snapshot(snapshot("LVIV/120", 0, Coefficients::seed_example()))
+        .await
+        .expect("save");
+    assert!(
+        path.with_file_name(format!("{DATABASE_FILE}-wal")).exists(),
+        "the database is in WAL mode"
+    );
+    storage.close().await;
+    drop(storage);
+
+    let reopened = SqliteStorage::open_existing(&path).await.expect("reopen");
+    assert!(
+        reopened
+            .verify_password("anna", "anna-password")
+            .await
+            .expect("verify")
+            .is_some()
+    );
+    assert_eq!(
+        reopened
+            .user_for_session(&token)
+            .await
+            .expect("lookup")
+            .map(|u| u.name),
+        Some("anna".to_string())
+    );
+    let entries = reopened.list_audit(10, None).await.expect("list");
+    assert_eq!(entries.len(), 1);
+    assert_eq!(entries[0].id, audit_id);
+    let snapshot = reopened
+        .get_snapshot(snapshot_id)
+        .await
+        .expect("get")
+        .expect("present");
+    assert_eq!(snapshot.coefficients, Coefficients::seed_example());
+    reopened.close().await;
+}
+
+#[tokio::test]
+async fn open_existing_refuses_a_missing_database() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("nowhere").join(DATABASE_FILE);
+    let err = SqliteStorage::open_existing(&path)
+        .await
+        .expect_err("missing");
+    assert_eq!(
+        err.to_string(),
+        format!("no database at {} (is --data-dir right?)", path.display())
+    );
+    assert!(!path.parent().expect("parent").exists(), "nothing created");
+}
+
+#[tokio::test]
+async fn open_names_a_folder_it_cannot_create() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("plain-file");
+    std::fs::write(&file, "not a folder").expect("write");
+    let err = SqliteStorage::open(file.join(DATABASE_FILE))
+        .await
+        .expect_err("parent is a file");
+    assert!(matches!(err, StorageError::CreateDir { .. }), "{err}");
+    assert!(err.to_string().contains("plain-file"), "{err}");
+}
