@@ -2,16 +2,29 @@
 
 use axum::Json;
 use axum::extract::OriginalUri;
+use axum::extract::rejection::JsonRejection;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use serde_json::json;
 
+use crate::storage::StorageError;
+
+/// Every handler error; the response is `{"error": message}` with the variant's status.
 #[derive(Debug, thiserror::Error)]
 pub enum ApiError {
     #[error("not found: {0}")]
     NotFound(String),
     #[error("{0}")]
     BadRequest(String),
+    /// Not logged in (or the session ended): 401.
+    #[error("{0}")]
+    Unauthorized(String),
+    /// Logged in, but the role does not allow it: 403.
+    #[error("{0}")]
+    Forbidden(String),
+    /// The request clashes with the current state (e.g. someone else holds control): 409.
+    #[error("{0}")]
+    Conflict(String),
     #[error("internal error")]
     Internal(#[from] anyhow::Error),
 }
@@ -21,12 +34,38 @@ impl IntoResponse for ApiError {
         let status = match &self {
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
+            ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
+            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
+            ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::Internal(err) => {
                 tracing::error!(error = ?err, "internal error");
                 StatusCode::INTERNAL_SERVER_ERROR
             }
         };
         (status, Json(json!({ "error": self.to_string() }))).into_response()
+    }
+}
+
+/// A body that is not JSON, not the expected shape, or not labelled `application/json`: 400,
+/// with axum's explanation (it names the missing field, the line and column...).
+impl From<JsonRejection> for ApiError {
+    fn from(rejection: JsonRejection) -> Self {
+        ApiError::BadRequest(format!("invalid request body: {}", rejection.body_text()))
+    }
+}
+
+/// The caller's mistakes keep their message; the database's problems are internal errors.
+impl From<StorageError> for ApiError {
+    fn from(err: StorageError) -> Self {
+        match err {
+            StorageError::UserExists(_) => ApiError::Conflict(err.to_string()),
+            StorageError::UnknownUser(_) => ApiError::NotFound(err.to_string()),
+            StorageError::InvalidUserName { .. }
+            | StorageError::PasswordTooShort { .. }
+            | StorageError::PasswordTooLong { .. }
+            | StorageError::Coefficients(_) => ApiError::BadRequest(err.to_string()),
+            other => ApiError::Internal(anyhow::Error::new(other)),
+        }
     }
 }
 

@@ -3,16 +3,46 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::auth::ControlLock;
+use crate::storage::{SqliteStorage, Storage};
+
 /// Everything a request handler may need.
-#[derive(Debug, Default)]
 pub struct AppState {
     /// Serve the front end from this folder instead of the bundle embedded in the binary
     /// (development with `trunk build --watch`).
     pub ui_dir: Option<PathBuf>,
+    /// Users, sessions, audit trail, coefficient snapshots.
+    pub storage: Arc<dyn Storage>,
+    /// Which operator may change the instrument right now.
+    pub control: ControlLock,
 }
 
 impl AppState {
-    pub fn new(ui_dir: Option<PathBuf>) -> Arc<Self> {
-        Arc::new(Self { ui_dir })
+    pub fn new(ui_dir: Option<PathBuf>, storage: Arc<dyn Storage>) -> Arc<Self> {
+        Arc::new(Self {
+            ui_dir,
+            storage,
+            control: ControlLock::default(),
+        })
+    }
+
+    /// State on a fresh in-memory database, no UI folder (tests).
+    ///
+    /// # Panics
+    /// If SQLite cannot open an in-memory database.
+    pub async fn for_tests() -> Arc<Self> {
+        let storage = SqliteStorage::in_memory()
+            .await
+            .expect("an in-memory SQLite database");
+        Self::new(None, Arc::new(storage))
+    }
+}
+
+impl std::fmt::Debug for AppState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AppState")
+            .field("ui_dir", &self.ui_dir)
+            .field("control", &self.control)
+            .finish_non_exhaustive()
     }
 }

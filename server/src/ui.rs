@@ -106,7 +106,11 @@ mod tests {
     }
 
     async fn get(dir: &tempfile::TempDir, path: &str) -> (StatusCode, String, String) {
-        let response = app(AppState::new(Some(dir.path().to_path_buf())))
+        let storage = crate::storage::SqliteStorage::in_memory()
+            .await
+            .expect("database");
+        let state = AppState::new(Some(dir.path().to_path_buf()), std::sync::Arc::new(storage));
+        let response = app(state)
             .oneshot(Request::get(path).body(Body::empty()).expect("request"))
             .await
             .expect("response");

@@ -31,7 +31,7 @@ mod tests {
 
     #[tokio::test]
     async fn health_reports_version_and_shared_value() {
-        let response = app(AppState::new(None))
+        let response = app(AppState::for_tests().await)
             .oneshot(
                 Request::get("/api/health")
                     .body(Body::empty())
@@ -55,7 +55,7 @@ mod tests {
 
     #[tokio::test]
     async fn unknown_api_path_is_a_json_404() {
-        let response = app(AppState::new(None))
+        let response = app(AppState::for_tests().await)
             .oneshot(
                 Request::get("/api/nope")
                     .body(Body::empty())

@@ -6,10 +6,20 @@ use axum::Router;
 
 use crate::AppState;
 
+pub mod auth;
+pub mod control;
 pub mod health;
+pub mod json;
+pub mod users;
+
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub fn router() -> Router<Arc<AppState>> {
     Router::new()
         .merge(health::router())
+        .merge(auth::router())
+        .merge(users::router())
+        .merge(control::router())
         .fallback(crate::error::api_not_found)
 }

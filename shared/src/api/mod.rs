@@ -3,6 +3,7 @@
 
 pub mod audit;
 pub mod command;
+pub mod control;
 pub mod health;
 pub mod instrument;
 pub mod live;
@@ -10,7 +11,8 @@ pub mod user;
 
 pub use audit::AuditEntry;
 pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
+pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};
 pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
 pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
-pub use user::{Role, UserInfo};
+pub use user::{LoginRequest, Role, UserInfo};
