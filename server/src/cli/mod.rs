@@ -10,6 +10,7 @@ pub mod iaga;
 pub mod k1;
 pub mod k2;
 pub mod serve;
+pub mod user;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -37,6 +38,8 @@ pub enum Command {
     K1(k1::K1Args),
     /// K and the new K2 of one axis from the DAC-step measurement (JSON on stdout).
     K2(k2::K2Args),
+    /// Users of the server: add, set a password, list (JSON on stdout).
+    User(user::UserArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -50,6 +53,7 @@ pub fn main() -> ExitCode {
         Command::Iaga(args) => iaga::run(args),
         Command::K1(args) => k1::run(args),
         Command::K2(args) => k2::run(args),
+        Command::User(args) => user::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
