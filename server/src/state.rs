@@ -3,14 +3,19 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::auth::ControlLock;
 use crate::live::LiveHub;
+use crate::storage::{SqliteStorage, Storage};
 
 /// Everything a request handler may need.
-#[derive(Debug, Default)]
 pub struct AppState {
     /// Serve the front end from this folder instead of the bundle embedded in the binary
     /// (development with `trunk build --watch`).
     pub ui_dir: Option<PathBuf>,
+    /// Users, sessions, audit trail, coefficient snapshots.
+    pub storage: Arc<dyn Storage>,
+    /// Which operator may change the instrument right now.
+    pub control: ControlLock,
     /// The live stream to the browsers.
     pub live: LiveHub,
     /// Origins besides the server's own that may open the live WebSocket (e.g. `trunk serve`).
@@ -18,15 +23,43 @@ pub struct AppState {
 }
 
 impl AppState {
-    pub fn new(ui_dir: Option<PathBuf>) -> Arc<Self> {
-        Arc::new(Self {
+    pub fn new(ui_dir: Option<PathBuf>, storage: Arc<dyn Storage>) -> Arc<Self> {
+        Arc::new(Self::build(ui_dir, storage))
+    }
+
+    /// The state before it is shared, for `serve` to attach the instrument and the rest.
+    pub fn build(ui_dir: Option<PathBuf>, storage: Arc<dyn Storage>) -> Self {
+        Self {
             ui_dir,
-            ..Self::default()
-        })
+            storage,
+            control: ControlLock::default(),
+            live: LiveHub::default(),
+            allowed_origins: Vec::new(),
+        }
     }
 
     /// What a newly connected live client receives first.
     pub fn live_hello(&self) -> Vec<Arc<str>> {
         Vec::new()
+    }
+
+    /// State on a fresh in-memory database, no UI folder (tests).
+    ///
+    /// # Panics
+    /// If SQLite cannot open an in-memory database.
+    pub async fn for_tests() -> Arc<Self> {
+        let storage = SqliteStorage::in_memory()
+            .await
+            .expect("an in-memory SQLite database");
+        Self::new(None, Arc::new(storage))
+    }
+}
+
+impl std::fmt::Debug for AppState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AppState")
+            .field("ui_dir", &self.ui_dir)
+            .field("control", &self.control)
+            .finish_non_exhaustive()
     }
 }
