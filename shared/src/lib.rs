@@ -11,6 +11,7 @@ pub mod iaga;
 pub mod math;
 pub mod procedure;
 pub mod protocol;
+pub mod reference;
 pub mod settings;
 
 pub use axis::Axis;
