@@ -7,6 +7,7 @@ use axum::Router;
 use crate::AppState;
 
 pub mod health;
+pub mod reference;
 
 pub fn router() -> Router<Arc<AppState>> {
     Router::new()
