@@ -6,6 +6,8 @@ pub mod auth;
 pub mod cli;
 pub mod error;
 pub mod live;
+pub mod recording;
+pub mod reference;
 pub mod serve;
 pub mod state;
 pub mod storage;

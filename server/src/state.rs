@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use crate::auth::ControlLock;
 use crate::live::LiveHub;
+use crate::reference::ReferenceStore;
 use crate::storage::{SqliteStorage, Storage};
 
 /// Everything a request handler may need.
@@ -20,6 +21,8 @@ pub struct AppState {
     pub live: LiveHub,
     /// Origins besides the server's own that may open the live WebSocket (e.g. `trunk serve`).
     pub allowed_origins: Vec<String>,
+    /// Total-field readings of the reference magnetometer (serial, uploaded, typed in).
+    pub reference: Arc<ReferenceStore>,
 }
 
 impl AppState {
@@ -35,6 +38,7 @@ impl AppState {
             control: ControlLock::default(),
             live: LiveHub::default(),
             allowed_origins: Vec::new(),
+            reference: Arc::new(ReferenceStore::default()),
         }
     }
 

@@ -12,6 +12,7 @@ pub mod health;
 pub mod json;
 pub mod users;
 
+pub mod reference;
 #[cfg(test)]
 pub(crate) mod test_support;
 
@@ -22,5 +23,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(auth::router())
         .merge(users::router())
         .merge(control::router())
+        .merge(reference::router())
         .fallback(crate::error::api_not_found)
 }
