@@ -4,6 +4,7 @@ pub mod api;
 pub mod app;
 pub mod cli;
 pub mod error;
+pub mod instrument;
 pub mod serve;
 pub mod state;
 pub mod ui;

@@ -1,0 +1,1 @@
+//! The link supervisor over real ptys (written in the next step).
