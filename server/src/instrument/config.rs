@@ -75,14 +75,20 @@ pub struct SerialConfig {
     pub path: String,
     /// 57600 for the LEMI-025.
     pub baud: u32,
+    /// 8 for the LEMI-025.
     pub data_bits: DataBits,
+    /// None for the LEMI-025.
     pub parity: Parity,
+    /// 1 for the LEMI-025.
     pub stop_bits: StopBits,
+    /// None for the LEMI-025.
     pub flow_control: FlowControl,
     /// Lock the port against other programs (TIOCEXCL + flock). On by default: two programs
     /// sending commands to one instrument would corrupt each other's exchanges.
     pub exclusive: bool,
+    /// Timings of each session on the port.
     pub session: SessionConfig,
+    /// Back-off between attempts to (re)open the port.
     pub reconnect: ReconnectConfig,
 }
 

@@ -77,7 +77,12 @@ async fn supervise(
             }
             Err(error) => format!("cannot open {}: {error}", config.path),
         };
-        tracing::warn!(%reason, retry_in_ms = millis(backoff), "instrument link down");
+        // Once per outage at warning level: a port absent for hours must not flood the log.
+        if attempt <= 1 {
+            tracing::warn!(%reason, retry_in_ms = millis(backoff), "instrument link down");
+        } else {
+            tracing::debug!(%reason, retry_in_ms = millis(backoff), "instrument link still down");
+        }
         published.link_lost(&reason, millis(backoff));
         let retry_at = Instant::now() + backoff;
         if !reject_while_disconnected(&mut requests, &published, Some(retry_at)).await {

@@ -89,6 +89,7 @@ where
     ) -> Result<DriverReply, InstrumentError> {
         let operation = command.name();
         let was_recording = self.published.recording();
+        self.stopped_during_command = false;
         if was_recording
             && let Err(error) = self
                 .stop(&format!("acquisition stopped to {operation}"))
@@ -107,12 +108,13 @@ where
             });
         }
         let result = self.stopped_steps(command, issued_at).await;
-        let restart_error = if was_recording && self.failure.is_none() {
+        let restart_needed = was_recording || self.stopped_during_command;
+        let restart_error = if restart_needed && self.failure.is_none() {
             self.start().await.err()
         } else {
             None
         };
-        let restart = match (&restart_error, was_recording) {
+        let restart = match (&restart_error, restart_needed) {
             (_, false) => Restart::NotNeeded,
             (Some(error), true) => Restart::Failed(error.to_string()),
             (None, true) if self.failure.is_some() => Restart::LinkLost,
@@ -191,6 +193,7 @@ where
             if frames_during_attempt && code.precondition() == Precondition::Stopped {
                 self.stop(&format!("acquisition stopped again for {}", code.name()))
                     .await?;
+                self.stopped_during_command = true;
                 self.codec.discard(&mut self.buf);
             }
             self.codec.expect(Some(code));

@@ -59,6 +59,9 @@ pub(super) struct Session<'a, T> {
     pub(super) last_byte_at: Instant,
     /// Set when the line failed during a command: the session ends after replying.
     pub(super) failure: Option<SessionEnd>,
+    /// A command found acquisition running when it should have been stopped, and stopped
+    /// it: the command must start it again afterwards.
+    pub(super) stopped_during_command: bool,
 }
 
 /// Runs a session over `io` until it fails, closes, or every handle is dropped. The codec is
@@ -84,6 +87,7 @@ where
         config,
         last_byte_at: Instant::now(),
         failure: None,
+        stopped_during_command: false,
     };
     let end = session.serve(requests).await;
     // A frame cut short by the end of the line is counted as skipped.

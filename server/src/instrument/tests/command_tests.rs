@@ -446,3 +446,41 @@ async fn the_controller_is_shown_in_the_status() {
     handle.set_controller(None);
     assert_eq!(handle.status().controller, None);
 }
+
+#[tokio::test(start_paused = true)]
+async fn frames_during_a_stopped_command_mean_it_must_stop_and_restart_acquisition() {
+    // The driver has seen no frame yet, so it believes the instrument stopped; the first
+    // frame only comes after 2 s, while the (ignored) read is being retried.
+    let (fake_end, driver_end) = tokio::io::duplex(8192);
+    let mut received = spawn_fake(
+        fake_end,
+        FakeConfig {
+            first_frame_after: Duration::from_secs(2),
+            ..FakeConfig::default()
+        },
+    );
+    let handle = spawn_on_io(driver_end, "fake", SessionConfig::default());
+    let reply = handle.execute(DriverCommand::ReadCoefficients).await;
+    assert_eq!(
+        reply,
+        Ok(DriverReply::Coefficients(
+            FakeConfig::default().coefficients
+        ))
+    );
+    let got = drain(&mut received);
+    assert_eq!(
+        commands(&got),
+        vec![
+            Command::ReadCoefficients2,
+            Command::ReadCoefficients2,
+            Command::StopAcquisition,
+            Command::ReadCoefficients2,
+            Command::StartAcquisition
+        ]
+    );
+    assert!(got[0].while_recording && !got[3].while_recording);
+    assert!(
+        handle.status().recording,
+        "it was recording, so it is started again"
+    );
+}

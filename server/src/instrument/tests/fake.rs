@@ -24,6 +24,8 @@ pub struct FakeConfig {
     pub mute: Vec<CommandCode>,
     /// Stores this value at this position instead of what "set coefficients 2" sent.
     pub alter_written: Option<(usize, f32)>,
+    /// When the first frame is sent (while recording).
+    pub first_frame_after: Duration,
 }
 
 impl Default for FakeConfig {
@@ -35,6 +37,7 @@ impl Default for FakeConfig {
             serial_number: 42,
             mute: Vec::new(),
             alter_written: None,
+            first_frame_after: Duration::ZERO,
         }
     }
 }
@@ -56,7 +59,8 @@ pub fn spawn_fake(io: DuplexStream, config: FakeConfig) -> mpsc::UnboundedReceiv
 }
 
 async fn run(mut io: DuplexStream, mut config: FakeConfig, seen: mpsc::UnboundedSender<Received>) {
-    let mut ticker = tokio::time::interval(Duration::from_secs(1));
+    let first = tokio::time::Instant::now() + config.first_frame_after;
+    let mut ticker = tokio::time::interval_at(first, Duration::from_secs(1));
     ticker.set_missed_tick_behavior(MissedTickBehavior::Delay);
     let mut frame_number = 0;
     let mut input = Vec::new();
