@@ -199,3 +199,56 @@ async fn silence_while_recording_is_reported_and_healed_by_the_next_frame() {
     assert_eq!(healed.gaps.len(), 1);
     assert_eq!(healed.gaps[0].to, Some(resumed.received_at));
 }
+
+#[tokio::test(start_paused = true)]
+async fn a_line_lost_during_a_command_fails_it_and_ends_the_session() {
+    use tokio::io::AsyncReadExt;
+
+    use crate::instrument::{Restart, Step};
+
+    let (mut instrument, driver_end) = tokio::io::duplex(4096);
+    let handle = spawn_on_io(driver_end, "duplex", SessionConfig::default());
+    let mut status = handle.status_changes();
+    instrument
+        .write_all(&test_frame(0, [0; 3]).encode())
+        .await
+        .expect("write");
+    wait_status(&mut status, WITHIN, "recording", |s| s.recording).await;
+    let command = tokio::spawn({
+        let handle = handle.clone();
+        async move { handle.execute(DriverCommand::ReadCoefficients).await }
+    });
+    // The instrument receives the stop, then the line goes away.
+    let mut stop = [0u8; 2];
+    instrument
+        .read_exact(&mut stop)
+        .await
+        .expect("the stop command");
+    assert_eq!(stop, [0x3D, 0x38]);
+    drop(instrument);
+    let error = command
+        .await
+        .expect("command task")
+        .expect_err("the line is gone");
+    assert_eq!(
+        error,
+        InstrumentError::StepFailed {
+            operation: "read coefficients",
+            step: Step::StopAcquisition,
+            source: Box::new(InstrumentError::LinkLost {
+                reason: "the port was closed (end of file)".to_string()
+            }),
+            restart: Restart::LinkLost,
+        }
+    );
+    let ended = wait_status(&mut status, WITHIN, "disconnected", |s| {
+        matches!(s.link, LinkState::Disconnected { .. })
+    })
+    .await;
+    assert!(!ended.recording);
+    assert_eq!(
+        ended.gaps.len(),
+        1,
+        "the stop never completed, the link loss opens the gap"
+    );
+}
