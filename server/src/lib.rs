@@ -5,6 +5,7 @@ pub mod app;
 pub mod auth;
 pub mod cli;
 pub mod error;
+pub mod instrument;
 pub mod live;
 pub mod recording;
 pub mod reference;
