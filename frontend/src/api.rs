@@ -16,3 +16,28 @@ pub async fn get_json<T: DeserializeOwned>(path: &str) -> Result<T, String> {
         .await
         .map_err(|e| format!("{path}: unexpected answer: {e}"))
 }
+
+/// POSTs `body` as JSON and decodes the JSON answer; an error answer's `error` text becomes
+/// the message.
+pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(path: &str, body: &B) -> Result<T, String> {
+    let response = gloo_net::http::Request::post(path)
+        .json(body)
+        .map_err(|e| format!("cannot encode the request: {e}"))?
+        .send()
+        .await
+        .map_err(|e| format!("cannot reach the server: {e}"))?;
+    if !response.ok() {
+        let status = response.status();
+        let message = response
+            .json::<serde_json::Value>()
+            .await
+            .ok()
+            .and_then(|v| v["error"].as_str().map(str::to_string))
+            .unwrap_or_else(|| format!("HTTP {status}"));
+        return Err(message);
+    }
+    if response.status() == 204 {
+        return serde_json::from_value(serde_json::Value::Null).map_err(|e| e.to_string());
+    }
+    response.json::<T>().await.map_err(|e| format!("{path}: unexpected answer: {e}"))
+}

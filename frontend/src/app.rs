@@ -4,6 +4,7 @@ use leptos::prelude::*;
 use leptos_router::components::{A, Route, Router, Routes};
 use leptos_router::path;
 
+use crate::components::UserBar;
 use crate::live::LiveFeed;
 use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
 
@@ -29,6 +30,7 @@ pub fn App() -> impl IntoView {
                         .map(|(href, label)| view! { <A href=href exact=true>{label}</A> })
                         .collect_view()}
                 </nav>
+                <UserBar />
             </header>
             <main>
                 <Routes fallback=NotFound>

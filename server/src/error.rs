@@ -25,6 +25,12 @@ pub enum ApiError {
     /// The request clashes with the current state (e.g. someone else holds control): 409.
     #[error("{0}")]
     Conflict(String),
+    /// Nothing to talk to (no instrument configured, the link is down): 503.
+    #[error("{0}")]
+    Unavailable(String),
+    /// The instrument did not do what was asked (timeout, bad answer, read-back mismatch): 502.
+    #[error("{0}")]
+    Instrument(String),
     #[error("internal error")]
     Internal(#[from] anyhow::Error),
 }
@@ -37,6 +43,8 @@ impl IntoResponse for ApiError {
             ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
             ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
+            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Instrument(_) => StatusCode::BAD_GATEWAY,
             ApiError::Internal(err) => {
                 tracing::error!(error = ?err, "internal error");
                 StatusCode::INTERNAL_SERVER_ERROR

@@ -3,7 +3,9 @@
 pub mod api;
 pub mod app;
 pub mod auth;
+pub mod bridge;
 pub mod cli;
+pub mod commands;
 pub mod error;
 pub mod instrument;
 pub mod live;

@@ -1,15 +1,20 @@
-//! Binding the socket and running the HTTP server until Ctrl-C.
+//! `taratura serve`: opens the database, the instrument link (a serial port or the built-in
+//! simulator), the reference magnetometer and the recorder, and serves HTTP until Ctrl-C.
 
-use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Context;
 use tracing_subscriber::EnvFilter;
 
 use crate::auth::{ensure_first_operator, first_operator_notice};
+use crate::cli::serve::ServeArgs;
+use crate::instrument::{DriverCommand, InstrumentHandle, SerialConfig, spawn_serial};
+use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
+use crate::reference::{ReferenceSerialConfig, spawn_reference_serial};
+use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::{DATABASE_FILE, SqliteStorage, Storage};
-use crate::{AppState, app};
+use crate::{AppState, app, bridge};
 
 /// Structured logs on stderr; `RUST_LOG` overrides the default level.
 pub fn init_logging() {
@@ -21,28 +26,119 @@ pub fn init_logging() {
         .try_init();
 }
 
-/// Opens the database in `data_dir` (creating an operator on first start), then serves until
-/// Ctrl-C.
-pub async fn serve(
-    listen: SocketAddr,
-    ui_dir: Option<PathBuf>,
-    data_dir: &Path,
-) -> anyhow::Result<()> {
-    let storage = open_storage(data_dir).await?;
-    let listener = tokio::net::TcpListener::bind(listen)
+pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
+    let storage = open_storage(&args.data_dir).await?;
+    let mut state = AppState::build(args.ui_dir.clone(), storage);
+    state.allowed_origins = args.allowed_origins.clone();
+
+    let mut router_extra = None;
+    // Kept alive for as long as the server runs: dropping it stops the simulation.
+    let mut _simulator = None;
+    let (lemi_port, reference_port) = if args.simulate {
+        let sim = start_simulator(&args).await?;
+        let lemi = sim.lemi_pty_path().display().to_string();
+        let gsm = sim.gsm_pty_path().display().to_string();
+        println!("simulated lemi025 on {lemi}");
+        println!("simulated gsm90 on {gsm}");
+        router_extra = Some(control_router(sim.control()));
+        _simulator = Some(sim);
+        (Some(lemi), Some(gsm))
+    } else {
+        (args.port.clone(), args.reference_port.clone())
+    };
+
+    if let Some(port) = &lemi_port {
+        let mut config = SerialConfig::new(port.clone());
+        config.baud = args.baud;
+        let instrument = spawn_serial(config);
+        tracing::info!(port = %port, baud = args.baud, "LEMI-025 link started");
+        if !args.no_record {
+            let dir = args.data_dir.join("recordings");
+            let recorder = LemiBinRecorder::new(&dir, &args.sensor_id)
+                .with_context(|| format!("cannot record into {}", dir.display()))?;
+            spawn_recorder(instrument.frames(), recorder);
+            tracing::info!(dir = %dir.display(), "recording the raw stream as LemiBin");
+        }
+        tokio::spawn(read_coefficients_once(instrument.clone()));
+        state.instrument = Some(instrument);
+    } else {
+        tracing::warn!("no instrument: start with --port PATH or --simulate");
+    }
+    if let Some(port) = &reference_port {
+        let mut config = ReferenceSerialConfig::new(port.clone());
+        config.baud_rate = args.reference_baud;
+        config.instrument = args.reference_model;
+        spawn_reference_serial(config, state.reference.clone());
+        tracing::info!(port = %port, "reference magnetometer link started");
+    }
+
+    let state = Arc::new(state);
+    bridge::spawn(state.clone());
+    let mut router = app(state);
+    if let Some(extra) = router_extra {
+        router = router.nest("/api/simulator", extra);
+    }
+
+    let listener = tokio::net::TcpListener::bind(args.listen)
         .await
-        .with_context(|| format!("cannot listen on {listen}"))?;
+        .with_context(|| format!("cannot listen on {}", args.listen))?;
     let local = listener.local_addr().context("reading the bound address")?;
     tracing::info!(version = env!("CARGO_PKG_VERSION"), %local, "taratura listening");
     // One line on stdout that scripts and tests can wait for.
     println!("taratura listening on http://{local}");
-    axum::serve(listener, app(AppState::new(ui_dir, storage)))
+    axum::serve(listener, router)
         .with_graceful_shutdown(async {
             let _ = tokio::signal::ctrl_c().await;
             tracing::info!("shutting down");
         })
         .await
         .context("HTTP server failed")
+}
+
+/// The built-in simulator on ptys, its links in `<data-dir>/simulator/`.
+async fn start_simulator(args: &ServeArgs) -> anyhow::Result<SimulatorHandle> {
+    let truth = match &args.sim_truth {
+        Some(path) => Truth::load(path)?,
+        None => Truth::default(),
+    };
+    let link_dir = args.data_dir.join("simulator");
+    std::fs::create_dir_all(&link_dir)
+        .with_context(|| format!("cannot create {}", link_dir.display()))?;
+    let config = SimConfig {
+        truth,
+        seed: args.sim_seed.unwrap_or(1),
+        rate_hz: args.sim_rate,
+        link_dir,
+        start_time: None,
+    };
+    simulator::start(config).await.context("starting the simulator")
+}
+
+impl RecordableFrame for crate::instrument::ReceivedFrame {
+    fn raw(&self) -> &[u8; 153] {
+        &self.raw
+    }
+    fn received_at(&self) -> chrono::DateTime<chrono::Utc> {
+        self.received_at
+    }
+}
+
+/// Once the instrument streams, read its coefficients so that K1 (for the one-step null) and
+/// the stored set are known and shown; as the vendor software does on connecting.
+async fn read_coefficients_once(instrument: InstrumentHandle) {
+    let mut status = instrument.status_changes();
+    loop {
+        if status.borrow_and_update().recording {
+            break;
+        }
+        if status.changed().await.is_err() {
+            return;
+        }
+    }
+    match instrument.execute(DriverCommand::ReadCoefficients).await {
+        Ok(_) => tracing::info!("instrument coefficients read"),
+        Err(err) => tracing::warn!(error = %err, "could not read the instrument's coefficients"),
+    }
 }
 
 /// The database `<data_dir>/taratura.sqlite`; on first start prints the generated operator

@@ -3,7 +3,14 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use std::sync::RwLock;
+
+use taratura_shared::api::LiveMessage;
+use taratura_shared::settings::Tolerances;
+
 use crate::auth::ControlLock;
+use crate::error::ApiError;
+use crate::instrument::{InstrumentHandle, ReceivedFrame};
 use crate::live::LiveHub;
 use crate::reference::ReferenceStore;
 use crate::storage::{SqliteStorage, Storage};
@@ -23,6 +30,12 @@ pub struct AppState {
     pub allowed_origins: Vec<String>,
     /// Total-field readings of the reference magnetometer (serial, uploaded, typed in).
     pub reference: Arc<ReferenceStore>,
+    /// The LEMI-025, when the server has one (a serial port or the built-in simulator).
+    pub instrument: Option<InstrumentHandle>,
+    /// The newest frame, for commands that act on the current reading (the one-step null).
+    pub latest_frame: RwLock<Option<Arc<ReceivedFrame>>>,
+    /// The procedure's tolerances (the report's defaults).
+    pub tolerances: Tolerances,
 }
 
 impl AppState {
@@ -39,12 +52,46 @@ impl AppState {
             live: LiveHub::default(),
             allowed_origins: Vec::new(),
             reference: Arc::new(ReferenceStore::default()),
+            instrument: None,
+            latest_frame: RwLock::new(None),
+            tolerances: Tolerances::default(),
         }
     }
 
-    /// What a newly connected live client receives first.
+    /// What a newly connected live client receives first: the instrument's status, so a new
+    /// page shows the state at once instead of waiting for the next change.
     pub fn live_hello(&self) -> Vec<Arc<str>> {
-        Vec::new()
+        self.instrument
+            .iter()
+            .filter_map(|i| {
+                serde_json::to_string(&LiveMessage::Status(Box::new(i.status()))).ok()
+            })
+            .map(Arc::from)
+            .collect()
+    }
+
+    /// The instrument, or 503 when this server has none.
+    pub fn instrument(&self) -> Result<&InstrumentHandle, ApiError> {
+        self.instrument
+            .as_ref()
+            .ok_or_else(|| ApiError::Unavailable("no instrument is configured on this server".into()))
+    }
+
+    pub fn latest_frame(&self) -> Option<Arc<ReceivedFrame>> {
+        self.latest_frame.read().ok().and_then(|f| f.clone())
+    }
+
+    pub fn set_latest_frame(&self, frame: Arc<ReceivedFrame>) {
+        if let Ok(mut latest) = self.latest_frame.write() {
+            *latest = Some(frame);
+        }
+    }
+
+    /// Shows the control holder in the instrument status, for every browser to see.
+    pub fn publish_controller(&self) {
+        if let Some(instrument) = &self.instrument {
+            instrument.set_controller(self.control.holder());
+        }
     }
 
     /// State on a fresh in-memory database, no UI folder (tests).

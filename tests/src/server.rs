@@ -1,6 +1,6 @@
-//! The real `taratura` binary, started on a free port for one test.
+//! The real `taratura` binary, started on a free port with its own data folder for one test.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::Duration;
 
@@ -28,21 +28,42 @@ pub fn taratura_bin() -> PathBuf {
     );
 }
 
-/// A running `taratura serve`; killed when dropped.
+/// A running `taratura serve`; killed when dropped, its data folder removed with it.
 pub struct TaraturaServer {
     child: Child,
     /// e.g. `http://127.0.0.1:41234`
     pub base_url: String,
+    /// The password of `admin`, printed once on first start.
+    pub admin_password: String,
+    /// What `serve --simulate` printed as the simulated instruments' ports.
+    pub simulated_lemi: Option<String>,
+    pub simulated_gsm: Option<String>,
+    data_dir: tempfile::TempDir,
 }
 
 impl TaraturaServer {
-    /// Starts `taratura serve --listen 127.0.0.1:0 <extra>` and waits for its
+    /// Starts `taratura serve --listen 127.0.0.1:0 --data-dir <temp> <extra>` and waits for its
     /// "listening on" line.
     pub async fn start(extra_args: &[&str]) -> TaraturaServer {
+        let data_dir = tempfile::tempdir().expect("a temporary data folder");
+        Self::start_in(data_dir, extra_args).await
+    }
+
+    /// The built-in simulator at `rate` frames per second, with a fixed seed.
+    pub async fn simulated(rate: f64, extra_args: &[&str]) -> TaraturaServer {
+        let rate = rate.to_string();
+        let mut args = vec!["--simulate", "--sim-rate", rate.as_str(), "--sim-seed", "7"];
+        args.extend_from_slice(extra_args);
+        Self::start(&args).await
+    }
+
+    async fn start_in(data_dir: tempfile::TempDir, extra_args: &[&str]) -> TaraturaServer {
         let bin = taratura_bin();
         let mut child = Command::new(&bin)
             .arg("serve")
             .args(["--listen", "127.0.0.1:0"])
+            .arg("--data-dir")
+            .arg(data_dir.path())
             .args(extra_args)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -51,9 +72,18 @@ impl TaraturaServer {
             .unwrap_or_else(|e| panic!("cannot start {}: {e}", bin.display()));
         let stdout = child.stdout.take().expect("piped stdout");
         let mut lines = BufReader::new(stdout).lines();
+        let mut admin_password = String::new();
+        let mut simulated_lemi = None;
+        let mut simulated_gsm = None;
         let wait = async {
             while let Some(line) = lines.next_line().await.expect("reading server stdout") {
-                if let Some(url) = line.strip_prefix("taratura listening on ") {
+                if let Some(rest) = line.strip_prefix("first start: created operator 'admin' with password ") {
+                    admin_password = rest.split_whitespace().next().unwrap_or_default().to_string();
+                } else if let Some(port) = line.strip_prefix("simulated lemi025 on ") {
+                    simulated_lemi = Some(port.trim().to_string());
+                } else if let Some(port) = line.strip_prefix("simulated gsm90 on ") {
+                    simulated_gsm = Some(port.trim().to_string());
+                } else if let Some(url) = line.strip_prefix("taratura listening on ") {
                     return url.trim().to_string();
                 }
             }
@@ -62,17 +92,53 @@ impl TaraturaServer {
         let base_url = tokio::time::timeout(Duration::from_secs(30), wait)
             .await
             .expect("taratura did not start listening within 30 s");
+        assert!(!admin_password.is_empty(), "no first-start password was printed");
         // Keep draining stdout so the server never blocks on a full pipe.
         tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
-        TaraturaServer { child, base_url }
+        TaraturaServer { child, base_url, admin_password, simulated_lemi, simulated_gsm, data_dir }
     }
 
     pub fn url(&self, path: &str) -> String {
         format!("{}{}", self.base_url, path)
     }
 
+    /// `ws://…/api/live`
+    pub fn live_url(&self) -> String {
+        format!("{}/api/live", self.base_url.replacen("http://", "ws://", 1))
+    }
+
+    pub fn data_dir(&self) -> &Path {
+        self.data_dir.path()
+    }
+
     /// The server's process id (for measuring it).
     pub fn pid(&self) -> Option<u32> {
         self.child.id()
+    }
+
+    /// A client logged in as `admin` (an operator).
+    pub async fn admin(&self) -> crate::client::ApiClient {
+        crate::client::ApiClient::login(&self.base_url, "admin", &self.admin_password).await
+    }
+
+    /// Creates a user with the real CLI on this server's database (it is shared with the
+    /// running server: SQLite in WAL mode).
+    pub fn add_user(&self, name: &str, role: &str, password: &str) {
+        use std::io::Write;
+        let mut child = std::process::Command::new(taratura_bin())
+            .args(["user", "add", name, "--role", role, "--password-stdin", "--data-dir"])
+            .arg(self.data_dir())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("run taratura user add");
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(format!("{password}\n").as_bytes())
+            .expect("write password");
+        let status = child.wait().expect("taratura user add");
+        assert!(status.success(), "taratura user add {name} failed");
     }
 }

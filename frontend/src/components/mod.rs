@@ -2,8 +2,10 @@
 
 mod health_panel;
 mod status_panel;
+mod user_bar;
 mod variation_chart;
 
 pub use health_panel::HealthPanel;
 pub use status_panel::StatusPanel;
+pub use user_bar::UserBar;
 pub use variation_chart::VariationChart;

@@ -56,6 +56,7 @@ async fn logout(
     if let Some(token) = session_token(&headers) {
         if let Some(user) = state.storage.user_for_session(token).await? {
             if state.control.release_if_held_by(&user.name) {
+                state.publish_controller();
                 tracing::info!(user = %user.name, "instrument control released on logout");
             }
             tracing::info!(user = %user.name, "logged out");

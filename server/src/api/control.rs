@@ -27,6 +27,7 @@ pub fn router() -> Router<Arc<AppState>> {
 }
 
 fn current(state: &AppState) -> Json<ControlStatus> {
+    state.publish_controller();
     Json(ControlStatus {
         holder: state.control.holder(),
     })

@@ -12,6 +12,7 @@ pub mod health;
 pub mod json;
 pub mod users;
 
+pub mod instrument;
 pub mod reference;
 #[cfg(test)]
 pub(crate) mod test_support;
@@ -24,5 +25,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(users::router())
         .merge(control::router())
         .merge(reference::router())
+        .merge(instrument::router())
         .fallback(crate::error::api_not_found)
 }

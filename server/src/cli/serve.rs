@@ -5,8 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use taratura_shared::reference::ReferenceInstrument;
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct ServeArgs {
     /// Address and port to listen on.
     #[arg(long, default_value = "127.0.0.1:8025")]
@@ -15,20 +16,63 @@ pub struct ServeArgs {
     /// binary.
     #[arg(long)]
     pub ui_dir: Option<PathBuf>,
-    /// Folder of the server's data: the database `taratura.sqlite` (created on first start).
+    /// Folder of the server's data: the database `taratura.sqlite` (created on first start) and
+    /// the LemiBin recordings under `recordings/`.
     #[arg(long, default_value = DEFAULT_DATA_DIR)]
     pub data_dir: PathBuf,
+    /// Serial port of the LEMI-025, e.g. `/dev/ttyUSB0`.
+    #[arg(long, conflicts_with = "simulate")]
+    pub port: Option<String>,
+    /// Baud rate of the LEMI-025 port.
+    #[arg(long, default_value_t = 57_600)]
+    pub baud: u32,
+    /// Serial port of the reference magnetometer (GSM-90 or GSM-19 ASCII output).
+    #[arg(long, conflicts_with = "simulate")]
+    pub reference_port: Option<String>,
+    /// Baud rate of the reference magnetometer.
+    #[arg(long, default_value_t = 115_200)]
+    pub reference_baud: u32,
+    /// Which reference magnetometer: gsm90 or gsm19 (detected per line when not given).
+    #[arg(long, value_parser = parse_reference_instrument)]
+    pub reference_model: Option<ReferenceInstrument>,
+    /// Run the built-in simulated LEMI-025 and GSM-90 on pseudo-terminals and use them as the
+    /// instruments (their control API is mounted under `/api/simulator`).
+    #[arg(long)]
+    pub simulate: bool,
+    /// Simulator truth (TOML); the documented defaults otherwise.
+    #[arg(long, requires = "simulate")]
+    pub sim_truth: Option<PathBuf>,
+    /// Simulated frames per second of wall time (1 is real time).
+    #[arg(long, default_value_t = 1.0, requires = "simulate")]
+    pub sim_rate: f64,
+    /// Seed of the simulator's noise.
+    #[arg(long, requires = "simulate")]
+    pub sim_seed: Option<u64>,
+    /// Sensor id in the LemiBin recordings' names and header (MARTAS style).
+    #[arg(long, default_value = "LEMI025_1_0001")]
+    pub sensor_id: String,
+    /// Do not record the raw stream as LemiBin files.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Another origin allowed to open the live WebSocket (e.g. `http://127.0.0.1:8080` for
+    /// `trunk serve`); repeatable.
+    #[arg(long = "allow-origin")]
+    pub allowed_origins: Vec<String>,
 }
 
 /// Default `--data-dir` of `serve` and `user`: `data` in the working folder.
 pub const DEFAULT_DATA_DIR: &str = "data";
 
+fn parse_reference_instrument(s: &str) -> Result<ReferenceInstrument, String> {
+    match s.to_ascii_lowercase().replace('-', "").as_str() {
+        "gsm90" => Ok(ReferenceInstrument::Gsm90),
+        "gsm19" => Ok(ReferenceInstrument::Gsm19),
+        other => Err(format!("unknown reference magnetometer {other:?}: expected gsm90 or gsm19")),
+    }
+}
+
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     crate::serve::init_logging();
     let runtime = tokio::runtime::Runtime::new().context("starting the async runtime")?;
-    runtime.block_on(crate::serve::serve(
-        args.listen,
-        args.ui_dir,
-        &args.data_dir,
-    ))
+    runtime.block_on(crate::serve::serve(args))
 }

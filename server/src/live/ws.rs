@@ -14,14 +14,18 @@ use tokio::sync::broadcast::{self, error::RecvError};
 
 use super::origin_allowed;
 use crate::AppState;
+use crate::auth::CurrentUser;
 use crate::error::ApiError;
 
 pub fn router() -> Router<Arc<AppState>> {
     Router::new().route("/live", get(upgrade))
 }
 
+/// Any logged-in user (observers too) may watch; a foreign `Origin` is refused before the
+/// cookie is even looked at.
 async fn upgrade(
     State(state): State<Arc<AppState>>,
+    user: Result<CurrentUser, ApiError>,
     headers: HeaderMap,
     ws: WebSocketUpgrade,
 ) -> Response {
@@ -30,6 +34,11 @@ async fn upgrade(
         return ApiError::Forbidden("WebSocket from a foreign origin refused".into())
             .into_response();
     }
+    let user = match user {
+        Ok(CurrentUser(user)) => user,
+        Err(refused) => return refused.into_response(),
+    };
+    tracing::debug!(user = %user.name, clients = state.live.clients() + 1, "live client connected");
     let rx = state.live.subscribe();
     let hello = state.live_hello();
     ws.on_upgrade(move |socket| async move {

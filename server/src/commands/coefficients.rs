@@ -1,0 +1,93 @@
+//! Writing coefficients safely: plausibility, the 1 % rule, a backup of what the instrument
+//! holds now, the write, and a read-back compared bit for bit.
+
+use chrono::Utc;
+use taratura_shared::api::CommandOutcome;
+use taratura_shared::coefficients::Coefficients;
+
+use super::{CommandError, instrument_id, read_coefficients};
+use crate::AppState;
+use crate::instrument::{DriverCommand, DriverReply, InstrumentHandle};
+use crate::storage::NewSnapshot;
+
+/// Largest change of any coefficient accepted without `allow_large_change`: a calibration
+/// moves K1 and K2 by parts in 10⁴; 1 % means a typing error or the wrong file.
+pub const LARGE_CHANGE: f64 = 0.01;
+
+pub async fn write(
+    state: &AppState,
+    instrument: &InstrumentHandle,
+    user: &str,
+    requested: &Coefficients,
+    allow_large_change: bool,
+) -> Result<CommandOutcome, CommandError> {
+    // The instrument stores float32: compare and report what it will actually hold.
+    let block = requested.to_protocol_block();
+    let requested = Coefficients::from_protocol_block(block);
+    let implausible = requested.check_plausible();
+    if !implausible.is_empty() && !allow_large_change {
+        let list: Vec<String> = implausible
+            .iter()
+            .map(|i| format!("{} = {}", i.key.def_name(), i.value))
+            .collect();
+        return Err(CommandError::Refused(format!(
+            "implausible coefficient values: {}; nothing was written (send allow_large_change to force)",
+            list.join(", ")
+        )));
+    }
+
+    // The backup is what the instrument holds now, read fresh, not what we believe it holds.
+    let current = read_coefficients(instrument).await?;
+    let changes = current.diff(&requested);
+    let large: Vec<String> = changes
+        .iter()
+        .filter(|c| c.exceeds(LARGE_CHANGE))
+        .map(|c| match c.relative_change {
+            Some(r) => format!("{} by {:+.3} %", c.key.def_name(), r * 100.0),
+            None => format!("{} from {} to {}", c.key.def_name(), c.old, c.new),
+        })
+        .collect();
+    if !large.is_empty() && !allow_large_change {
+        return Err(CommandError::Refused(format!(
+            "changes of more than 1 %: {}; nothing was written (send allow_large_change to confirm)",
+            large.join(", ")
+        )));
+    }
+    let backup_id = state
+        .storage
+        .save_snapshot(NewSnapshot {
+            instrument: instrument_id(&instrument.status()),
+            time: Utc::now(),
+            user: user.to_string(),
+            reason: "before write_coefficients".into(),
+            coefficients: current,
+        })
+        .await?;
+
+    let read_back = match instrument.execute(DriverCommand::WriteCoefficients(block)).await? {
+        DriverReply::Coefficients(read_back) => read_back,
+        other => {
+            return Err(CommandError::Instrument(format!(
+                "writing the coefficients returned {other:?} instead of the read-back"
+            )));
+        }
+    };
+    let mismatches: Vec<String> = block
+        .iter()
+        .zip(read_back.iter())
+        .zip(taratura_shared::coefficients::CoefficientKey::ALL)
+        .filter(|((wrote, read), _)| wrote.to_bits() != read.to_bits())
+        .map(|((wrote, read), key)| format!("{} wrote {wrote:e} read {read:e}", key.def_name()))
+        .collect();
+    if !mismatches.is_empty() {
+        return Err(CommandError::Instrument(format!(
+            "the read-back differs from what was written: {}; the previous set is backup {backup_id}",
+            mismatches.join(", ")
+        )));
+    }
+    Ok(CommandOutcome::CoefficientsWritten {
+        backup_id,
+        changes,
+        read_back: Coefficients::from_protocol_block(read_back),
+    })
+}

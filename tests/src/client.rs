@@ -1,0 +1,134 @@
+//! A logged-in HTTP client of the API and a WebSocket client of the live stream.
+
+use std::time::Duration;
+
+use futures::StreamExt;
+use serde_json::{Value, json};
+use taratura_shared::api::LiveMessage;
+use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+
+/// A reqwest client with the session cookie of one user.
+pub struct ApiClient {
+    pub http: reqwest::Client,
+    pub base_url: String,
+    /// `taratura_session=…`, for the WebSocket.
+    pub cookie: String,
+}
+
+impl ApiClient {
+    pub async fn login(base_url: &str, name: &str, password: &str) -> ApiClient {
+        let http = reqwest::Client::builder().cookie_store(true).build().expect("client");
+        let response = http
+            .post(format!("{base_url}/api/login"))
+            .json(&json!({ "name": name, "password": password }))
+            .send()
+            .await
+            .expect("POST /api/login");
+        assert_eq!(response.status(), 200, "login as {name}");
+        let cookie = response
+            .headers()
+            .get("set-cookie")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.split(';').next())
+            .expect("a session cookie")
+            .to_string();
+        ApiClient { http, base_url: base_url.to_string(), cookie }
+    }
+
+    pub async fn get(&self, path: &str) -> (u16, Value) {
+        let response = self.http.get(format!("{}{path}", self.base_url)).send().await.expect("GET");
+        let status = response.status().as_u16();
+        (status, response.json().await.unwrap_or(Value::Null))
+    }
+
+    pub async fn post(&self, path: &str, body: Value) -> (u16, Value) {
+        let response = self
+            .http
+            .post(format!("{}{path}", self.base_url))
+            .json(&body)
+            .send()
+            .await
+            .expect("POST");
+        let status = response.status().as_u16();
+        (status, response.json().await.unwrap_or(Value::Null))
+    }
+
+    /// Sends an instrument command; panics unless it succeeded.
+    pub async fn command(&self, body: Value) -> Value {
+        let (status, answer) = self.post("/api/instrument/commands", body.clone()).await;
+        assert_eq!(status, 200, "command {body} failed: {answer}");
+        answer
+    }
+
+    pub async fn status(&self) -> Value {
+        let (status, body) = self.get("/api/instrument/status").await;
+        assert_eq!(status, 200, "status: {body}");
+        body
+    }
+
+    /// Polls the instrument status until `ready` holds, or panics after `timeout`.
+    pub async fn wait_status(&self, timeout: Duration, what: &str, ready: impl Fn(&Value) -> bool) -> Value {
+        let start = tokio::time::Instant::now();
+        loop {
+            let status = self.status().await;
+            if ready(&status) {
+                return status;
+            }
+            assert!(start.elapsed() < timeout, "timed out waiting for {what}; status: {status}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// Opens the live stream with this user's cookie.
+    pub async fn live(&self) -> LiveClient {
+        LiveClient::connect(&self.base_url, Some(&self.cookie), None).await.expect("live stream")
+    }
+}
+
+/// A WebSocket client of `/api/live`.
+pub struct LiveClient {
+    stream: tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>,
+}
+
+impl LiveClient {
+    /// Connects, optionally with a cookie and an `Origin`; the error is the refusal.
+    pub async fn connect(
+        base_url: &str,
+        cookie: Option<&str>,
+        origin: Option<&str>,
+    ) -> Result<LiveClient, tokio_tungstenite::tungstenite::Error> {
+        let url = format!("{}/api/live", base_url.replacen("http://", "ws://", 1));
+        let mut request = url.into_client_request()?;
+        if let Some(cookie) = cookie {
+            request.headers_mut().insert("cookie", cookie.parse().expect("cookie header"));
+        }
+        if let Some(origin) = origin {
+            request.headers_mut().insert("origin", origin.parse().expect("origin header"));
+        }
+        let (stream, _) = tokio_tungstenite::connect_async(request).await?;
+        Ok(LiveClient { stream })
+    }
+
+    /// The next message, or `None` when the stream ends or nothing comes within `timeout`.
+    pub async fn next(&mut self, timeout: Duration) -> Option<LiveMessage> {
+        loop {
+            let message = tokio::time::timeout(timeout, self.stream.next()).await.ok()??.ok()?;
+            if let Message::Text(text) = message {
+                return Some(serde_json::from_str(text.as_str()).expect("a live message"));
+            }
+        }
+    }
+
+    /// The next frame message, skipping the others.
+    pub async fn next_frame(&mut self, timeout: Duration) -> Option<taratura_shared::api::LiveFrame> {
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+            match self.next(left).await? {
+                LiveMessage::Frame(frame) => return Some(frame),
+                _ => continue,
+            }
+        }
+    }
+}
