@@ -5,6 +5,7 @@ pub mod app;
 pub mod cli;
 pub mod error;
 pub mod serve;
+pub mod simulator;
 pub mod state;
 pub mod ui;
 
