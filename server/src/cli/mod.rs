@@ -10,6 +10,7 @@ pub mod iaga;
 pub mod k1;
 pub mod k2;
 pub mod serve;
+pub mod simulate;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -37,6 +38,8 @@ pub enum Command {
     K1(k1::K1Args),
     /// K and the new K2 of one axis from the DAC-step measurement (JSON on stdout).
     K2(k2::K2Args),
+    /// Simulated LEMI-025 and GSM-90 on pseudo-terminals, with an HTTP control interface.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -50,6 +53,7 @@ pub fn main() -> ExitCode {
         Command::Iaga(args) => iaga::run(args),
         Command::K1(args) => k1::run(args),
         Command::K2(args) => k2::run(args),
+        Command::Simulate(args) => simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
