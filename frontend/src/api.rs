@@ -19,7 +19,10 @@ pub async fn get_json<T: DeserializeOwned>(path: &str) -> Result<T, String> {
 
 /// POSTs `body` as JSON and decodes the JSON answer; an error answer's `error` text becomes
 /// the message.
-pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(path: &str, body: &B) -> Result<T, String> {
+pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(
+    path: &str,
+    body: &B,
+) -> Result<T, String> {
     let response = gloo_net::http::Request::post(path)
         .json(body)
         .map_err(|e| format!("cannot encode the request: {e}"))?
@@ -39,5 +42,8 @@ pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(path: &str, bod
     if response.status() == 204 {
         return serde_json::from_value(serde_json::Value::Null).map_err(|e| e.to_string());
     }
-    response.json::<T>().await.map_err(|e| format!("{path}: unexpected answer: {e}"))
+    response
+        .json::<T>()
+        .await
+        .map_err(|e| format!("{path}: unexpected answer: {e}"))
 }

@@ -21,7 +21,9 @@ pub fn spawn(state: Arc<AppState>) -> Vec<JoinHandle<()>> {
 }
 
 async fn forward_frames(state: Arc<AppState>) {
-    let Some(instrument) = state.instrument.clone() else { return };
+    let Some(instrument) = state.instrument.clone() else {
+        return;
+    };
     let mut frames = instrument.frames();
     loop {
         match frames.recv().await {
@@ -48,7 +50,9 @@ async fn forward_frames(state: Arc<AppState>) {
 }
 
 async fn forward_status(state: Arc<AppState>) {
-    let Some(instrument) = state.instrument.clone() else { return };
+    let Some(instrument) = state.instrument.clone() else {
+        return;
+    };
     let mut changes = instrument.status_changes();
     loop {
         let status = changes.borrow_and_update().clone();
@@ -67,7 +71,10 @@ async fn forward_reference(state: Arc<AppState>) {
                 state.live.publish(&LiveMessage::Reference(reading));
             }
             Err(RecvError::Lagged(missed)) => {
-                tracing::warn!(missed, "the live stream fell behind the reference magnetometer")
+                tracing::warn!(
+                    missed,
+                    "the live stream fell behind the reference magnetometer"
+                )
             }
             Err(RecvError::Closed) => return,
         }

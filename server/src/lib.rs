@@ -12,6 +12,7 @@ pub mod live;
 pub mod recording;
 pub mod reference;
 pub mod serve;
+pub mod simulator;
 pub mod state;
 pub mod storage;
 pub mod ui;

@@ -111,7 +111,9 @@ async fn start_simulator(args: &ServeArgs) -> anyhow::Result<SimulatorHandle> {
         link_dir,
         start_time: None,
     };
-    simulator::start(config).await.context("starting the simulator")
+    simulator::start(config)
+        .await
+        .context("starting the simulator")
 }
 
 impl RecordableFrame for crate::instrument::ReceivedFrame {

@@ -63,18 +63,16 @@ impl AppState {
     pub fn live_hello(&self) -> Vec<Arc<str>> {
         self.instrument
             .iter()
-            .filter_map(|i| {
-                serde_json::to_string(&LiveMessage::Status(Box::new(i.status()))).ok()
-            })
+            .filter_map(|i| serde_json::to_string(&LiveMessage::Status(Box::new(i.status()))).ok())
             .map(Arc::from)
             .collect()
     }
 
     /// The instrument, or 503 when this server has none.
     pub fn instrument(&self) -> Result<&InstrumentHandle, ApiError> {
-        self.instrument
-            .as_ref()
-            .ok_or_else(|| ApiError::Unavailable("no instrument is configured on this server".into()))
+        self.instrument.as_ref().ok_or_else(|| {
+            ApiError::Unavailable("no instrument is configured on this server".into())
+        })
     }
 
     pub fn latest_frame(&self) -> Option<Arc<ReceivedFrame>> {

@@ -18,7 +18,10 @@ pub struct ApiClient {
 
 impl ApiClient {
     pub async fn login(base_url: &str, name: &str, password: &str) -> ApiClient {
-        let http = reqwest::Client::builder().cookie_store(true).build().expect("client");
+        let http = reqwest::Client::builder()
+            .cookie_store(true)
+            .build()
+            .expect("client");
         let response = http
             .post(format!("{base_url}/api/login"))
             .json(&json!({ "name": name, "password": password }))
@@ -33,11 +36,20 @@ impl ApiClient {
             .and_then(|v| v.split(';').next())
             .expect("a session cookie")
             .to_string();
-        ApiClient { http, base_url: base_url.to_string(), cookie }
+        ApiClient {
+            http,
+            base_url: base_url.to_string(),
+            cookie,
+        }
     }
 
     pub async fn get(&self, path: &str) -> (u16, Value) {
-        let response = self.http.get(format!("{}{path}", self.base_url)).send().await.expect("GET");
+        let response = self
+            .http
+            .get(format!("{}{path}", self.base_url))
+            .send()
+            .await
+            .expect("GET");
         let status = response.status().as_u16();
         (status, response.json().await.unwrap_or(Value::Null))
     }
@@ -68,27 +80,39 @@ impl ApiClient {
     }
 
     /// Polls the instrument status until `ready` holds, or panics after `timeout`.
-    pub async fn wait_status(&self, timeout: Duration, what: &str, ready: impl Fn(&Value) -> bool) -> Value {
+    pub async fn wait_status(
+        &self,
+        timeout: Duration,
+        what: &str,
+        ready: impl Fn(&Value) -> bool,
+    ) -> Value {
         let start = tokio::time::Instant::now();
         loop {
             let status = self.status().await;
             if ready(&status) {
                 return status;
             }
-            assert!(start.elapsed() < timeout, "timed out waiting for {what}; status: {status}");
+            assert!(
+                start.elapsed() < timeout,
+                "timed out waiting for {what}; status: {status}"
+            );
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
 
     /// Opens the live stream with this user's cookie.
     pub async fn live(&self) -> LiveClient {
-        LiveClient::connect(&self.base_url, Some(&self.cookie), None).await.expect("live stream")
+        LiveClient::connect(&self.base_url, Some(&self.cookie), None)
+            .await
+            .expect("live stream")
     }
 }
 
 /// A WebSocket client of `/api/live`.
 pub struct LiveClient {
-    stream: tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>,
+    stream: tokio_tungstenite::WebSocketStream<
+        tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+    >,
 }
 
 impl LiveClient {
@@ -101,10 +125,14 @@ impl LiveClient {
         let url = format!("{}/api/live", base_url.replacen("http://", "ws://", 1));
         let mut request = url.into_client_request()?;
         if let Some(cookie) = cookie {
-            request.headers_mut().insert("cookie", cookie.parse().expect("cookie header"));
+            request
+                .headers_mut()
+                .insert("cookie", cookie.parse().expect("cookie header"));
         }
         if let Some(origin) = origin {
-            request.headers_mut().insert("origin", origin.parse().expect("origin header"));
+            request
+                .headers_mut()
+                .insert("origin", origin.parse().expect("origin header"));
         }
         let (stream, _) = tokio_tungstenite::connect_async(request).await?;
         Ok(LiveClient { stream })
@@ -113,7 +141,10 @@ impl LiveClient {
     /// The next message, or `None` when the stream ends or nothing comes within `timeout`.
     pub async fn next(&mut self, timeout: Duration) -> Option<LiveMessage> {
         loop {
-            let message = tokio::time::timeout(timeout, self.stream.next()).await.ok()??.ok()?;
+            let message = tokio::time::timeout(timeout, self.stream.next())
+                .await
+                .ok()??
+                .ok()?;
             if let Message::Text(text) = message {
                 return Some(serde_json::from_str(text.as_str()).expect("a live message"));
             }
@@ -121,7 +152,10 @@ impl LiveClient {
     }
 
     /// The next frame message, skipping the others.
-    pub async fn next_frame(&mut self, timeout: Duration) -> Option<taratura_shared::api::LiveFrame> {
+    pub async fn next_frame(
+        &mut self,
+        timeout: Duration,
+    ) -> Option<taratura_shared::api::LiveFrame> {
         let deadline = tokio::time::Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(tokio::time::Instant::now());

@@ -77,8 +77,14 @@ impl TaraturaServer {
         let mut simulated_gsm = None;
         let wait = async {
             while let Some(line) = lines.next_line().await.expect("reading server stdout") {
-                if let Some(rest) = line.strip_prefix("first start: created operator 'admin' with password ") {
-                    admin_password = rest.split_whitespace().next().unwrap_or_default().to_string();
+                if let Some(rest) =
+                    line.strip_prefix("first start: created operator 'admin' with password ")
+                {
+                    admin_password = rest
+                        .split_whitespace()
+                        .next()
+                        .unwrap_or_default()
+                        .to_string();
                 } else if let Some(port) = line.strip_prefix("simulated lemi025 on ") {
                     simulated_lemi = Some(port.trim().to_string());
                 } else if let Some(port) = line.strip_prefix("simulated gsm90 on ") {
@@ -92,10 +98,20 @@ impl TaraturaServer {
         let base_url = tokio::time::timeout(Duration::from_secs(30), wait)
             .await
             .expect("taratura did not start listening within 30 s");
-        assert!(!admin_password.is_empty(), "no first-start password was printed");
+        assert!(
+            !admin_password.is_empty(),
+            "no first-start password was printed"
+        );
         // Keep draining stdout so the server never blocks on a full pipe.
         tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
-        TaraturaServer { child, base_url, admin_password, simulated_lemi, simulated_gsm, data_dir }
+        TaraturaServer {
+            child,
+            base_url,
+            admin_password,
+            simulated_lemi,
+            simulated_gsm,
+            data_dir,
+        }
     }
 
     pub fn url(&self, path: &str) -> String {
@@ -126,7 +142,15 @@ impl TaraturaServer {
     pub fn add_user(&self, name: &str, role: &str, password: &str) {
         use std::io::Write;
         let mut child = std::process::Command::new(taratura_bin())
-            .args(["user", "add", name, "--role", role, "--password-stdin", "--data-dir"])
+            .args([
+                "user",
+                "add",
+                name,
+                "--role",
+                role,
+                "--password-stdin",
+                "--data-dir",
+            ])
             .arg(self.data_dir())
             .stdin(Stdio::piped())
             .stdout(Stdio::null())

@@ -17,7 +17,10 @@ pub fn UserBar() -> impl IntoView {
 
     let login = move |ev: leptos::ev::SubmitEvent| {
         ev.prevent_default();
-        let request = LoginRequest { name: name.get_untracked(), password: password.get_untracked() };
+        let request = LoginRequest {
+            name: name.get_untracked(),
+            password: password.get_untracked(),
+        };
         spawn_local(async move {
             match post_json::<_, UserInfo>("/api/login", &request).await {
                 // The live stream and every page start again with the new session.

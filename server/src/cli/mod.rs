@@ -10,6 +10,7 @@ pub mod iaga;
 pub mod k1;
 pub mod k2;
 pub mod serve;
+pub mod simulate;
 pub mod user;
 
 #[derive(Debug, Parser)]
@@ -40,6 +41,8 @@ pub enum Command {
     K2(k2::K2Args),
     /// Users of the server: add, set a password, list (JSON on stdout).
     User(user::UserArgs),
+    /// Simulated LEMI-025 and GSM-90 on pseudo-terminals, with an HTTP control interface.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -54,6 +57,7 @@ pub fn main() -> ExitCode {
         Command::K1(args) => k1::run(args),
         Command::K2(args) => k2::run(args),
         Command::User(args) => user::run(args),
+        Command::Simulate(args) => simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -67,7 +67,9 @@ fn parse_reference_instrument(s: &str) -> Result<ReferenceInstrument, String> {
     match s.to_ascii_lowercase().replace('-', "").as_str() {
         "gsm90" => Ok(ReferenceInstrument::Gsm90),
         "gsm19" => Ok(ReferenceInstrument::Gsm19),
-        other => Err(format!("unknown reference magnetometer {other:?}: expected gsm90 or gsm19")),
+        other => Err(format!(
+            "unknown reference magnetometer {other:?}: expected gsm90 or gsm19"
+        )),
     }
 }
 

@@ -64,7 +64,10 @@ pub async fn write(
         })
         .await?;
 
-    let read_back = match instrument.execute(DriverCommand::WriteCoefficients(block)).await? {
+    let read_back = match instrument
+        .execute(DriverCommand::WriteCoefficients(block))
+        .await?
+    {
         DriverReply::Coefficients(read_back) => read_back,
         other => {
             return Err(CommandError::Instrument(format!(

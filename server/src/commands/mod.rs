@@ -23,15 +23,19 @@ pub async fn run_command(
     user: &str,
     command: &InstrumentCommand,
 ) -> Result<CommandOutcome, CommandError> {
-    let instrument = state
-        .instrument
-        .as_ref()
-        .ok_or_else(|| CommandError::NotConnected("no instrument is configured on this server".into()))?;
+    let instrument = state.instrument.as_ref().ok_or_else(|| {
+        CommandError::NotConnected("no instrument is configured on this server".into())
+    })?;
     match command {
         InstrumentCommand::SetDac { axis, code } => {
             let code = dac_code(*axis, *code)?;
-            instrument.execute(DriverCommand::SetDac { axis: *axis, code }).await?;
-            Ok(CommandOutcome::DacSet { axis: *axis, code: i32::from(code) })
+            instrument
+                .execute(DriverCommand::SetDac { axis: *axis, code })
+                .await?;
+            Ok(CommandOutcome::DacSet {
+                axis: *axis,
+                code: i32::from(code),
+            })
         }
         InstrumentCommand::Null { axis } => null::null_axis(state, instrument, *axis).await,
         InstrumentCommand::StartAcquisition => {
@@ -46,9 +50,10 @@ pub async fn run_command(
             let coefficients = read_coefficients(instrument).await?;
             Ok(CommandOutcome::Coefficients { coefficients })
         }
-        InstrumentCommand::WriteCoefficients { coefficients, allow_large_change } => {
-            coefficients::write(state, instrument, user, coefficients, *allow_large_change).await
-        }
+        InstrumentCommand::WriteCoefficients {
+            coefficients,
+            allow_large_change,
+        } => coefficients::write(state, instrument, user, coefficients, *allow_large_change).await,
         InstrumentCommand::SetTime => {
             let time = chrono::Utc::now();
             instrument.execute(DriverCommand::SetTime(time)).await?;
@@ -67,7 +72,9 @@ pub fn dac_code(axis: taratura_shared::Axis, code: i32) -> Result<i16, CommandEr
 }
 
 /// Reads the 20 coefficients (the driver stops and restarts acquisition around it).
-pub async fn read_coefficients(instrument: &InstrumentHandle) -> Result<Coefficients, CommandError> {
+pub async fn read_coefficients(
+    instrument: &InstrumentHandle,
+) -> Result<Coefficients, CommandError> {
     match instrument.execute(DriverCommand::ReadCoefficients).await? {
         DriverReply::Coefficients(block) => Ok(Coefficients::from_protocol_block(block)),
         other => Err(CommandError::Instrument(format!(

@@ -33,7 +33,9 @@ pub async fn null_axis(
     let step = one_step_null(from_code, reading, k1, state.tolerances.measuring_range_nt)
         .map_err(|e| CommandError::Refused(format!("cannot null axis {axis}: {e}")))?;
     let code = super::dac_code(axis, step.dac)?;
-    instrument.execute(DriverCommand::SetDac { axis, code }).await?;
+    instrument
+        .execute(DriverCommand::SetDac { axis, code })
+        .await?;
     Ok(CommandOutcome::Nulled {
         axis,
         from_code,
