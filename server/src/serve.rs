@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use tracing_subscriber::EnvFilter;
 
-use crate::auth::{ensure_first_operator, first_operator_notice};
+use crate::auth::{CurrentUser, Operator, ensure_first_operator, first_operator_notice};
 use crate::cli::serve::ServeArgs;
 use crate::instrument::{DriverCommand, InstrumentHandle, SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
@@ -74,9 +74,14 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
 
     let state = Arc::new(state);
     bridge::spawn(state.clone());
-    let mut router = app(state);
+    let mut router = app(state.clone());
     if let Some(extra) = router_extra {
-        router = router.nest("/api/simulator", extra);
+        // Looking at the simulation needs a login; moving the virtual sensor is the operator's.
+        let guarded = extra.layer(axum::middleware::from_fn_with_state(
+            state,
+            simulator_access,
+        ));
+        router = router.nest("/api/simulator", guarded);
     }
 
     let listener = tokio::net::TcpListener::bind(args.listen)
@@ -93,6 +98,32 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         })
         .await
         .context("HTTP server failed")
+}
+
+async fn simulator_access(
+    axum::extract::State(state): axum::extract::State<Arc<AppState>>,
+    request: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    use axum::extract::FromRequestParts;
+    use axum::response::IntoResponse;
+    let (mut parts, body) = request.into_parts();
+    let allowed = if parts.method == axum::http::Method::GET {
+        CurrentUser::from_request_parts(&mut parts, &state)
+            .await
+            .map(|_| ())
+    } else {
+        Operator::from_request_parts(&mut parts, &state)
+            .await
+            .map(|_| ())
+    };
+    match allowed {
+        Ok(()) => {
+            next.run(axum::extract::Request::from_parts(parts, body))
+                .await
+        }
+        Err(refused) => refused.into_response(),
+    }
 }
 
 /// The built-in simulator on ptys, its links in `<data-dir>/simulator/`.

@@ -65,6 +65,10 @@ impl TaraturaServer {
             .arg("--data-dir")
             .arg(data_dir.path())
             .args(extra_args)
+            .env(
+                "RUST_LOG",
+                std::env::var("RUST_LOG").unwrap_or_else(|_| "warn".into()),
+            )
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .kill_on_drop(true)
