@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use tokio::signal::unix::{SignalKind, signal};
 
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 
@@ -70,7 +71,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     runtime.block_on(simulate(args, std::io::stdout()))
 }
 
-/// Runs the simulator until Ctrl-C, printing the banner to `out`.
+/// Runs the simulator until Ctrl-C (or SIGTERM), printing the banner to `out`.
 pub async fn simulate(args: SimulateArgs, mut out: impl Write) -> anyhow::Result<()> {
     let config = config_from_args(&args)?;
     let listener = tokio::net::TcpListener::bind(args.control)
@@ -79,13 +80,21 @@ pub async fn simulate(args: SimulateArgs, mut out: impl Write) -> anyhow::Result
     let local = listener
         .local_addr()
         .context("reading the control address")?;
+    // Registered before the banner: a Ctrl-C right after it must stop the simulator cleanly
+    // (removing its links), not kill it. SIGTERM does the same.
+    let mut interrupt = signal(SignalKind::interrupt()).context("installing the Ctrl-C handler")?;
+    let mut terminate =
+        signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let handle = simulator::start(config).await?;
     out.write_all(banner(&handle, local).as_bytes())
         .and_then(|()| out.flush())
         .context("writing to stdout")?;
     axum::serve(listener, control_router(handle.control()))
-        .with_graceful_shutdown(async {
-            let _ = tokio::signal::ctrl_c().await;
+        .with_graceful_shutdown(async move {
+            tokio::select! {
+                _ = interrupt.recv() => {}
+                _ = terminate.recv() => {}
+            }
         })
         .await
         .context("control server failed")?;

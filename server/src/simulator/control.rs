@@ -30,8 +30,8 @@ pub enum ControlError {
     NotFinite { name: &'static str, value: f64 },
     #[error(transparent)]
     Fault(#[from] FaultError),
-    #[error(transparent)]
-    Storm(#[from] TruthError),
+    #[error("storm {0}")]
+    Storm(String),
 }
 
 /// Start or end a storm. Missing numbers take the truth's storm, else [`Storm::default`].
@@ -195,7 +195,14 @@ impl SimControl {
                 duration_s: request.duration_s.unwrap_or(base.duration_s),
                 start_after_s: 0.0,
             };
-            storm.validate("storm")?;
+            storm
+                .validate(Storm::REQUEST_KEYS)
+                .map_err(|error| match error {
+                    TruthError::Invalid { key, reason } => {
+                        ControlError::Storm(format!("{key} {reason}"))
+                    }
+                    other => ControlError::Storm(other.to_string()),
+                })?;
             Some(ActiveStorm {
                 start_s: self.shared.clock().now_s(),
                 storm,

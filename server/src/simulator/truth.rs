@@ -495,7 +495,7 @@ impl Truth {
         positive("site.diurnal_period_s", site.diurnal_period_s)?;
         finite("site.diurnal_phase_s", site.diurnal_phase_s)?;
         if let Some(storm) = &site.storm {
-            storm.validate("site.storm")?;
+            storm.validate(Storm::TRUTH_KEYS)?;
         }
         non_negative(
             "orientation.hand_error_arcmin",
@@ -545,11 +545,20 @@ impl Truth {
 }
 
 impl Storm {
-    /// Checks the storm's numbers; `key` is where it was given.
-    pub fn validate(&self, key: &'static str) -> Result<(), TruthError> {
-        finite(key, self.amplitude_nt)?;
-        non_negative(key, self.start_after_s)?;
-        positive(key, self.duration_s)?;
+    /// Names of the fields in a truth file.
+    pub const TRUTH_KEYS: [&'static str; 3] = [
+        "site.storm.amplitude_nt",
+        "site.storm.start_after_s",
+        "site.storm.duration_s",
+    ];
+    /// Names of the fields in a control request.
+    pub const REQUEST_KEYS: [&'static str; 3] = ["amplitude_nt", "start_after_s", "duration_s"];
+
+    /// Checks the storm's numbers; `keys` name amplitude, start and duration in errors.
+    pub fn validate(&self, keys: [&'static str; 3]) -> Result<(), TruthError> {
+        finite(keys[0], self.amplitude_nt)?;
+        non_negative(keys[1], self.start_after_s)?;
+        positive(keys[2], self.duration_s)?;
         Ok(())
     }
 }

@@ -1,0 +1,210 @@
+//! The simulator's HTTP control interface, driven with `tower::ServiceExt::oneshot`.
+
+use std::sync::Arc;
+
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
+use http_body_util::BodyExt;
+use serde_json::{Value, json};
+use taratura_server::simulator::clock::VirtualClock;
+use taratura_server::simulator::state::SimShared;
+use taratura_server::simulator::{SimControl, Truth, control_router};
+use tower::ServiceExt;
+
+fn control() -> SimControl {
+    let start = chrono::DateTime::from_timestamp(1_767_268_800, 0).expect("valid time");
+    let shared =
+        SimShared::new(Truth::default(), 5, VirtualClock::new(start, 1.0)).expect("valid truth");
+    SimControl::new(Arc::new(shared))
+}
+
+async fn call(
+    control: &SimControl,
+    method: &str,
+    path: &str,
+    body: Option<Value>,
+) -> (StatusCode, Value) {
+    let request = Request::builder()
+        .method(method)
+        .uri(path)
+        .header("content-type", "application/json")
+        .body(body.map_or_else(Body::empty, |b| Body::from(b.to_string())))
+        .expect("request");
+    let response = control_router(control.clone())
+        .oneshot(request)
+        .await
+        .expect("infallible");
+    let status = response.status();
+    let bytes = response
+        .into_body()
+        .collect()
+        .await
+        .expect("body")
+        .to_bytes();
+    let value = serde_json::from_slice(&bytes)
+        .unwrap_or_else(|_| panic!("JSON body, got {:?}", String::from_utf8_lossy(&bytes)));
+    (status, value)
+}
+
+fn number(value: &Value) -> f64 {
+    value
+        .as_f64()
+        .unwrap_or_else(|| panic!("a number, got {value}"))
+}
+
+#[tokio::test(start_paused = true)]
+async fn state_and_truth() {
+    let control = control();
+    let (status, state) = call(&control, "GET", "/state", None).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(state["recording"], json!(true));
+    assert_eq!(state["seed"], json!(5));
+    assert_eq!(state["orientation"]["preset"], json!("meridian"));
+    assert_eq!(state["virtual_time"], json!("2026-01-01T12:00:00Z"));
+    // Power-on auto-compensation nulled X and Z.
+    assert_ne!(state["dac_codes"][0], json!(0));
+    assert!((number(&state["display_gain"][0]) - 1.0008).abs() < 1e-6);
+    assert!((number(&state["stored_coefficients"]["K1z"]) / -2.149_644_613 - 1.0005).abs() < 1e-6);
+
+    let (status, truth) = call(&control, "GET", "/truth", None).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(truth["site"]["f_nt"], json!(46_500.0));
+    assert_eq!(truth["reference"]["site_difference_nt"], json!(1.5));
+}
+
+#[tokio::test]
+async fn orientation_rotation_and_tilt() {
+    let control = control();
+    let (status, state) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"preset": "z_parallel", "hand_error_arcmin": 0})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(state["orientation"]["preset"], json!("z_parallel"));
+    let f = number(&state["total_field_nt"]);
+    // Z is along F (to within its 0.94' non-orthogonality, which the body-axis angle
+    // does not include): X, Y sense only their offsets.
+    assert!(number(&state["orientation"]["angle_to_f_deg"][2]) < 1e-6);
+    assert!((number(&state["sensor_field_nt"][2]) - 1.0 - f).abs() < 0.01);
+    assert!((number(&state["sensor_field_nt"][0]) - 2.0).abs() < 1e-6);
+
+    let (_, state) = call(
+        &control,
+        "POST",
+        "/rotate",
+        Some(json!({"axis": "y", "degrees": 180})),
+    )
+    .await;
+    assert!((number(&state["orientation"]["angle_to_f_deg"][2]) - 180.0).abs() < 1e-6);
+    assert_eq!(state["orientation"]["preset"], Value::Null);
+    assert!((number(&state["sensor_field_nt"][2]) - 1.0 + f).abs() < 0.01);
+
+    let before = number(&state["sensor_field_nt"][1]);
+    let (_, state) = call(
+        &control,
+        "POST",
+        "/tilt",
+        Some(json!({"about": "x", "arcmin": 2.5})),
+    )
+    .await;
+    let moved = number(&state["sensor_field_nt"][1]) - before;
+    // F·sin(2.5') ≈ 33.8 nT appears on Y.
+    let expected = f * (2.5f64 / 60.0).to_radians().sin();
+    assert!(
+        (moved.abs() - expected).abs() < 0.01,
+        "{moved} vs {expected}"
+    );
+}
+
+#[tokio::test]
+async fn storm_on_and_off() {
+    let control = control();
+    let (status, state) = call(
+        &control,
+        "POST",
+        "/storm",
+        Some(json!({"on": true, "amplitude_nt": -400, "duration_s": 3600})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(state["storm"]["amplitude_nt"], json!(-400.0));
+    assert_eq!(state["storm"]["active"], json!(true));
+    let (_, state) = call(&control, "POST", "/storm", Some(json!({"on": false}))).await;
+    assert_eq!(state["storm"], Value::Null);
+    let (status, error) = call(
+        &control,
+        "POST",
+        "/storm",
+        Some(json!({"on": true, "duration_s": 0})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    assert_eq!(
+        error["error"],
+        json!("storm duration_s is 0; it must be > 0")
+    );
+}
+
+#[tokio::test]
+async fn faults_are_armed_and_bad_requests_named() {
+    let control = control();
+    let (status, state) = call(
+        &control,
+        "POST",
+        "/fault",
+        Some(json!({"kind": "corrupt", "bytes": 10})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(state["faults"]["corrupt_pending_bytes"], json!(10));
+    let (_, state) = call(
+        &control,
+        "POST",
+        "/fault",
+        Some(json!({"kind": "hang_up", "seconds": 2})),
+    )
+    .await;
+    assert_eq!(state["faults"]["hang_up_pending"], json!(true));
+
+    let (status, error) = call(&control, "POST", "/fault", Some(json!({"kind": "melt"}))).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        error["error"].as_str().expect("message").contains("melt"),
+        "{error}"
+    );
+    let (status, error) = call(
+        &control,
+        "POST",
+        "/fault",
+        Some(json!({"kind": "silent", "seconds": -1})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    assert_eq!(
+        error["error"],
+        json!("fault silent: seconds is -1; expected 0 to 86400")
+    );
+    let (status, error) = call(
+        &control,
+        "POST",
+        "/rotate",
+        Some(json!({"axis": "w", "degrees": 1})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        error["error"].as_str().expect("message").contains("axis"),
+        "{error}"
+    );
+    let (status, _) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"preset": "upside_down"})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+}
