@@ -147,3 +147,20 @@ fn bad_arguments_fail_with_one_line_naming_the_problem() {
     let stderr = String::from_utf8(output.stderr).expect("UTF-8");
     assert!(stderr.contains("rate is 0"), "{stderr}");
 }
+
+#[test]
+fn print_truth_writes_a_complete_truth_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let partial = dir.path().join("partial.toml");
+    std::fs::write(&partial, "[site]\ninclination_deg = 60.0\n").expect("write");
+    let output = Command::new(env!("CARGO_BIN_EXE_taratura"))
+        .args(["simulate", "--print-truth", "--truth"])
+        .arg(&partial)
+        .output()
+        .expect("runs");
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).expect("UTF-8");
+    assert!(text.contains("inclination_deg = 60.0"), "{text}");
+    assert!(text.contains("k1_true = ["), "{text}");
+    assert!(text.contains("site_difference_nt = 1.5"), "{text}");
+}

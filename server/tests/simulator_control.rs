@@ -208,3 +208,27 @@ async fn faults_are_armed_and_bad_requests_named() {
     .await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
 }
+
+#[tokio::test]
+async fn mounts_under_a_prefix_in_a_stateful_router() {
+    // As `serve --simulate` does: `.nest_service("/api/simulator", control_router(..))` in a
+    // router with its own state.
+    let app: axum::Router = axum::Router::<Arc<String>>::new()
+        .route("/other", axum::routing::get(|| async { "other" }))
+        .nest_service("/api/simulator", control_router(control()))
+        .with_state(Arc::new(String::from("app state")));
+    let request = Request::builder()
+        .uri("/api/simulator/state")
+        .body(Body::empty())
+        .expect("request");
+    let response = app.oneshot(request).await.expect("infallible");
+    assert_eq!(response.status(), StatusCode::OK);
+    let bytes = response
+        .into_body()
+        .collect()
+        .await
+        .expect("body")
+        .to_bytes();
+    let state: Value = serde_json::from_slice(&bytes).expect("JSON");
+    assert_eq!(state["seed"], json!(5));
+}

@@ -36,6 +36,10 @@ pub struct SimulateArgs {
     /// Folder of the stable pty links (default: the temporary directory).
     #[arg(long)]
     pub link_dir: Option<PathBuf>,
+    /// Print the truth in use (the defaults, or --truth with its defaults filled in) as TOML
+    /// and exit: a starting point for a truth file.
+    #[arg(long)]
+    pub print_truth: bool,
 }
 
 /// The simulator configuration the arguments ask for.
@@ -65,7 +69,21 @@ pub fn banner(handle: &SimulatorHandle, control: SocketAddr) -> String {
     )
 }
 
+/// The truth as a complete TOML file.
+pub fn truth_toml(truth: &Truth) -> anyhow::Result<String> {
+    toml::to_string(truth).context("writing the truth as TOML")
+}
+
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    if args.print_truth {
+        let config = config_from_args(&args)?;
+        let text = truth_toml(&config.truth)?;
+        let mut out = std::io::stdout().lock();
+        return out
+            .write_all(text.as_bytes())
+            .and_then(|()| out.flush())
+            .context("writing to stdout");
+    }
     crate::serve::init_logging();
     let runtime = tokio::runtime::Runtime::new().context("starting the async runtime")?;
     runtime.block_on(simulate(args, std::io::stdout()))
@@ -144,6 +162,16 @@ mod tests {
         assert_eq!(config.truth.site.f_nt, 47_123.0);
         assert_eq!((config.rate_hz, config.seed), (10.0, 42));
         assert_eq!(config.link_dir, PathBuf::from("/tmp/x"));
+    }
+
+    #[test]
+    fn printed_truth_reads_back_identically() {
+        let mut truth = Truth::default();
+        truth.site.f_nt = 45_000.0;
+        let text = truth_toml(&truth).expect("TOML");
+        assert!(text.contains("f_nt = 45000.0"), "{text}");
+        assert!(text.contains("[instrument.settling]"), "{text}");
+        assert_eq!(Truth::from_toml(&text).expect("valid"), truth);
     }
 
     #[test]

@@ -293,3 +293,28 @@ fn site_defaults_are_used() {
     // At 12:00 UT the daily variation is at its +20 nT maximum.
     assert!((model.total_field_nt(T0) - 48_020.0).abs() < 1e-9);
 }
+
+#[test]
+fn brass_screw_tilts_bring_a_hand_set_sensor_into_alignment() {
+    let mut truth = quiet(Truth::default());
+    truth.orientation.hand_error_arcmin = 30.0;
+    truth.instrument.non_orthogonality_arcmin = [0.0; 3];
+    truth.instrument.offsets_nt = [0.0; 3];
+    let mut model = InstrumentModel::new(&truth, 21, T0);
+    model.set_preset(OrientationPreset::ZParallel, None);
+    let b = model.ambient_projection_nt(T0);
+    let f = model.total_field_nt(T0);
+    // 30' by hand: hundreds of nT across.
+    assert!(b[0].hypot(b[1]) > 150.0, "{b:?}");
+    // Tilting +θ about X moves the field from Z towards +Y; about Y, towards −X. Two rounds
+    // of screws, each computed from the transverse readings, as an operator would.
+    for _ in 0..2 {
+        let b = model.ambient_projection_nt(T0);
+        let to_arcmin = |nt: f64| (nt / f).asin().to_degrees() * 60.0;
+        model.tilt_arcmin(Axis::X, -to_arcmin(b[1]));
+        model.tilt_arcmin(Axis::Y, to_arcmin(b[0]));
+    }
+    let b = model.ambient_projection_nt(T0);
+    assert!(b[0].abs() < 0.5 && b[1].abs() < 0.5, "{b:?}");
+    assert!((b[2] - f).abs() < 0.01);
+}

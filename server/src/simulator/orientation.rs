@@ -6,6 +6,11 @@
 //! axes is `Rᵀ·B`. The operator turns the sensor about its *own* axes (the brass screws of the
 //! mount tilt it about X and Y; a 180° turn flips it), so every turn right-multiplies:
 //! `R ← R·Rot(axis, angle)`, right-handed about the body axis.
+//!
+//! Signs for the brass screws, with Z along F: tilting by +θ about X moves the field seen by
+//! the sensor from +Z towards +Y (Y reads `+F·sin θ`); tilting by +θ about Y moves it towards
+//! −X (X reads `−F·sin θ`). So transverse readings `(b_x, b_y)` are cancelled by
+//! `asin(b_x/F)` about Y and `−asin(b_y/F)` about X.
 
 use nalgebra::{Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
