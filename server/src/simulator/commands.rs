@@ -48,15 +48,24 @@ impl CommandReader {
     /// the bytes after it.
     pub fn expire(&mut self, now: Instant) -> Vec<Command> {
         match self.deadline() {
-            Some(deadline) if now >= deadline && !self.buffer.is_empty() => {
-                self.buffer.remove(0);
-                self.counters.skipped_bytes += 1;
-                self.counters.timed_out_commands += 1;
+            Some(deadline) if now >= deadline => {
                 self.incomplete_since = None;
+                if !self.buffer.is_empty() {
+                    self.buffer.remove(0);
+                    self.counters.skipped_bytes += 1;
+                    self.counters.timed_out_commands += 1;
+                }
                 self.parse(now)
             }
             _ => Vec::new(),
         }
+    }
+
+    /// Throws away a partly received command (the line was cut).
+    pub fn clear(&mut self) {
+        self.counters.skipped_bytes += self.buffer.len() as u64;
+        self.buffer.clear();
+        self.incomplete_since = None;
     }
 
     /// Counters so far.
@@ -166,6 +175,22 @@ mod tests {
     }
 
     #[test]
+    fn clear_drops_a_partial_command() {
+        let now = Instant::now();
+        let mut reader = CommandReader::default();
+        assert!(reader.push(&[0x3D, 0x3D, 0x10], now).is_empty());
+        reader.clear();
+        assert_eq!(reader.deadline(), None);
+        assert_eq!(reader.counters().skipped_bytes, 3);
+        // The next command is read from scratch (without the clear, 3D 3D 10 3D would have
+        // been taken for "set DAC X to 0x3D10").
+        assert_eq!(
+            reader.push(&Command::StartAcquisition.encode(), now),
+            vec![Command::StartAcquisition]
+        );
+    }
+
+    #[test]
     fn a_stale_incomplete_command_times_out() {
         let now = Instant::now();
         let mut reader = CommandReader::default();
@@ -182,5 +207,89 @@ mod tests {
         assert_eq!(reader.expire(later), vec![Command::StopAcquisition]);
         assert_eq!(reader.counters().timed_out_commands, 1);
         assert_eq!(reader.deadline(), None);
+    }
+
+    mod properties {
+        use super::*;
+        use proptest::prelude::*;
+        use taratura_shared::protocol::{AcquisitionMode, InstrumentTime};
+
+        fn command() -> impl Strategy<Value = Command> {
+            let axis = prop_oneof![Just(Axis::X), Just(Axis::Y), Just(Axis::Z)];
+            let mode = prop_oneof![
+                Just(AcquisitionMode::Flash),
+                Just(AcquisitionMode::Pc),
+                Just(AcquisitionMode::FlashAndPc)
+            ];
+            let time = (0u8..100, 1u8..13, 1u8..29, 0u8..24, 0u8..60, 0u8..60).prop_map(
+                |(y, mo, d, h, mi, s)| InstrumentTime::new(y, mo, d, h, mi, s).expect("valid"),
+            );
+            let block = proptest::array::uniform20(-1e6f32..1e6f32);
+            prop_oneof![
+                (axis, any::<i16>()).prop_map(|(axis, code)| Command::SetDac { axis, code }),
+                Just(Command::ReadConfig),
+                Just(Command::ReadTime),
+                time.prop_map(Command::SetTime),
+                mode.prop_map(Command::SetAcquisitionMode),
+                Just(Command::ReadCoefficients1),
+                block.prop_map(Command::SetCoefficients2),
+                Just(Command::ReadCoefficients2),
+                Just(Command::ReadGps),
+                Just(Command::StopAcquisition),
+                Just(Command::StartAcquisition),
+                Just(Command::CheckFlash),
+            ]
+        }
+
+        /// Line noise that cannot start a command.
+        fn garbage() -> impl Strategy<Value = Vec<u8>> {
+            proptest::collection::vec(any::<u8>().prop_filter("not 0x3D", |b| *b != 0x3D), 0..8)
+        }
+
+        proptest! {
+            #[test]
+            fn commands_survive_garbage_and_any_chunking(
+                items in proptest::collection::vec((garbage(), command()), 0..12),
+                chunk in 1usize..40,
+            ) {
+                let mut bytes = Vec::new();
+                let mut noise = 0;
+                for (junk, command) in &items {
+                    noise += junk.len();
+                    bytes.extend(junk);
+                    bytes.extend(command.encode());
+                }
+                let now = Instant::now();
+                let mut reader = CommandReader::default();
+                let mut got = Vec::new();
+                for piece in bytes.chunks(chunk) {
+                    got.extend(reader.push(piece, now));
+                }
+                let expected: Vec<Command> = items.iter().map(|(_, c)| *c).collect();
+                prop_assert_eq!(got, expected);
+                prop_assert_eq!(reader.counters().skipped_bytes, noise as u64);
+                prop_assert_eq!(reader.deadline(), None);
+            }
+
+            #[test]
+            fn arbitrary_bytes_never_panic_and_drain_with_timeouts(
+                bytes in proptest::collection::vec(any::<u8>(), 0..300),
+            ) {
+                let now = Instant::now();
+                let mut reader = CommandReader::default();
+                reader.push(&bytes, now);
+                let mut later = now;
+                for _ in 0..=bytes.len() {
+                    if reader.deadline().is_none() {
+                        break;
+                    }
+                    later += INCOMPLETE_TIMEOUT;
+                    reader.expire(later);
+                }
+                // Everything was either a command or thrown away: nothing waits forever.
+                prop_assert_eq!(reader.deadline(), None);
+                prop_assert!(reader.counters().skipped_bytes <= bytes.len() as u64);
+            }
+        }
     }
 }

@@ -27,7 +27,8 @@ pub enum Fault {
     /// The instrument sends nothing for `seconds` (frames and answers are lost) but still
     /// obeys commands.
     Silent { seconds: f64 },
-    /// The cable is out for `seconds`: nothing is sent and everything received is lost.
+    /// The cable is out for `seconds`: nothing is sent, everything received is lost, and so
+    /// is a command received in part.
     Disconnect { seconds: f64 },
     /// The port disappears for `seconds` (on a pty: the pty is closed, its stable path
     /// removed, then a new pty appears behind the same path; the driver must reopen it).

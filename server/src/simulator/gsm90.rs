@@ -128,4 +128,36 @@ mod tests {
         assert!((mean - 46_521.5).abs() < 0.003, "{mean}");
         assert_eq!(reference.noise_free_nt(&model, t), 46_521.5);
     }
+
+    mod properties {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            #[test]
+            fn v7_lines_parse_back_to_time_field_and_quality(
+                tenths in 0u64..(2_000_000_000u64 * 10),
+                f in 20_000.0f64..70_000.0,
+                quality in 0u8..100,
+            ) {
+                let t = tenths as f64 / 10.0;
+                let line = format_v7_line(t, f, quality);
+                prop_assert!(line.ends_with("\r\n"));
+                let fields: Vec<&str> = line.trim_end().split(' ').collect();
+                prop_assert_eq!(fields.len(), 3);
+                let time = fields[0];
+                prop_assert_eq!(time.len(), 8);
+                prop_assert_eq!(&time[6..7], ".");
+                let seconds = time[..2].parse::<u64>().expect("hh") * 3600
+                    + time[2..4].parse::<u64>().expect("mm") * 60
+                    + time[4..6].parse::<u64>().expect("ss");
+                let tenth = time[7..].parse::<u64>().expect("tenth");
+                prop_assert_eq!(seconds * 10 + tenth, tenths % 864_000);
+                let back: f64 = fields[1].parse().expect("F");
+                prop_assert!((back - f).abs() <= 0.005 + 1e-9);
+                prop_assert_eq!(fields[2].parse::<u8>().expect("qq"), quality);
+                prop_assert_eq!(fields[2].len(), 2);
+            }
+        }
+    }
 }

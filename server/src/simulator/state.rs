@@ -125,6 +125,9 @@ impl SimShared {
         let now = Instant::now();
         let mut state = self.lock();
         if !state.faults.accepts_input(bytes.len(), now) {
+            // The cable is out: a command cut in half is lost with it.
+            reader.clear();
+            state.reader = reader.counters();
             return Vec::new();
         }
         let commands = reader.push(bytes, now);
