@@ -1,7 +1,8 @@
 //! A simulated LEMI-025 and GSM-90 on pseudo-terminals (`taratura simulate`, `serve
 //! --simulate`): a physical model, not a replay, faithful enough to calibrate against.
 //!
-//! - [`truth`]: what the instrument and site really are (TOML, defaults documented).
+//! - [`truth`] (checked by [`truth_validate`]): what the instrument and site really are (TOML,
+//!   defaults documented).
 //! - [`model`] (with [`field`], [`orientation`], [`settling`], [`rng`]): the physics, pure and
 //!   deterministic given a seed; its module docs state the model the calibration math assumes.
 //! - [`firmware`], [`commands`], [`frames`]: the command table, the command parser, the frames.
@@ -29,6 +30,7 @@ pub mod rng;
 pub mod settling;
 pub mod state;
 pub mod truth;
+pub mod truth_validate;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
