@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use tokio::signal::unix::{SignalKind, signal};
 
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 
@@ -35,6 +36,10 @@ pub struct SimulateArgs {
     /// Folder of the stable pty links (default: the temporary directory).
     #[arg(long)]
     pub link_dir: Option<PathBuf>,
+    /// Print the truth in use (the defaults, or --truth with its defaults filled in) as TOML
+    /// and exit: a starting point for a truth file.
+    #[arg(long)]
+    pub print_truth: bool,
 }
 
 /// The simulator configuration the arguments ask for.
@@ -64,13 +69,27 @@ pub fn banner(handle: &SimulatorHandle, control: SocketAddr) -> String {
     )
 }
 
+/// The truth as a complete TOML file.
+pub fn truth_toml(truth: &Truth) -> anyhow::Result<String> {
+    toml::to_string(truth).context("writing the truth as TOML")
+}
+
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    if args.print_truth {
+        let config = config_from_args(&args)?;
+        let text = truth_toml(&config.truth)?;
+        let mut out = std::io::stdout().lock();
+        return out
+            .write_all(text.as_bytes())
+            .and_then(|()| out.flush())
+            .context("writing to stdout");
+    }
     crate::serve::init_logging();
     let runtime = tokio::runtime::Runtime::new().context("starting the async runtime")?;
     runtime.block_on(simulate(args, std::io::stdout()))
 }
 
-/// Runs the simulator until Ctrl-C, printing the banner to `out`.
+/// Runs the simulator until Ctrl-C (or SIGTERM), printing the banner to `out`.
 pub async fn simulate(args: SimulateArgs, mut out: impl Write) -> anyhow::Result<()> {
     let config = config_from_args(&args)?;
     let listener = tokio::net::TcpListener::bind(args.control)
@@ -79,13 +98,21 @@ pub async fn simulate(args: SimulateArgs, mut out: impl Write) -> anyhow::Result
     let local = listener
         .local_addr()
         .context("reading the control address")?;
+    // Registered before the banner: a Ctrl-C right after it must stop the simulator cleanly
+    // (removing its links), not kill it. SIGTERM does the same.
+    let mut interrupt = signal(SignalKind::interrupt()).context("installing the Ctrl-C handler")?;
+    let mut terminate =
+        signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let handle = simulator::start(config).await?;
     out.write_all(banner(&handle, local).as_bytes())
         .and_then(|()| out.flush())
         .context("writing to stdout")?;
     axum::serve(listener, control_router(handle.control()))
-        .with_graceful_shutdown(async {
-            let _ = tokio::signal::ctrl_c().await;
+        .with_graceful_shutdown(async move {
+            tokio::select! {
+                _ = interrupt.recv() => {}
+                _ = terminate.recv() => {}
+            }
         })
         .await
         .context("control server failed")?;
@@ -135,6 +162,16 @@ mod tests {
         assert_eq!(config.truth.site.f_nt, 47_123.0);
         assert_eq!((config.rate_hz, config.seed), (10.0, 42));
         assert_eq!(config.link_dir, PathBuf::from("/tmp/x"));
+    }
+
+    #[test]
+    fn printed_truth_reads_back_identically() {
+        let mut truth = Truth::default();
+        truth.site.f_nt = 45_000.0;
+        let text = truth_toml(&truth).expect("TOML");
+        assert!(text.contains("f_nt = 45000.0"), "{text}");
+        assert!(text.contains("[instrument.settling]"), "{text}");
+        assert_eq!(Truth::from_toml(&text).expect("valid"), truth);
     }
 
     #[test]

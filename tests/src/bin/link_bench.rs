@@ -96,7 +96,9 @@ async fn main() -> anyhow::Result<()> {
     // The server tries to read the coefficients at start; this pty answers nothing, so wait
     // for the driver to give up and stream normally.
     admin
-        .wait_status(Duration::from_secs(30), "recording", |s| s["recording"] == true)
+        .wait_status(Duration::from_secs(30), "recording", |s| {
+            s["recording"] == true
+        })
         .await;
     tokio::time::sleep(Duration::from_secs(8)).await;
 
@@ -109,7 +111,9 @@ async fn main() -> anyhow::Result<()> {
             tasks.push(tokio::spawn(async move {
                 let mut latencies = Vec::new();
                 while latencies.len() < MEASURED_FRAMES {
-                    let Some(frame) = live.next_frame(Duration::from_secs(10)).await else { break };
+                    let Some(frame) = live.next_frame(Duration::from_secs(10)).await else {
+                        break;
+                    };
                     let received = Instant::now();
                     let key = frame.time_mark.timestamp();
                     let sent = written.lock().ok().and_then(|w| w.get(&key).copied());
@@ -139,7 +143,10 @@ async fn main() -> anyhow::Result<()> {
             all.len()
         );
         if let Some(rss) = rss {
-            println!("link_bench: server RSS with {clients} clients: {:.1} MiB", rss as f64 / 1024.0);
+            println!(
+                "link_bench: server RSS with {clients} clients: {:.1} MiB",
+                rss as f64 / 1024.0
+            );
         }
     }
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
