@@ -19,7 +19,7 @@ build: ui
 	@ls -l target/release/taratura dist/*.wasm
 
 run: build
-	target/release/taratura serve --listen $(LISTEN)
+	target/release/taratura serve --simulate --listen $(LISTEN)
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use std::time::Duration;
 
 use serde_json::Value;
-use taratura_tests::client::{ApiClient, LiveClient};
+use taratura_tests::client::LiveClient;
 use taratura_tests::server::TaraturaServer;
 
 const WAIT: Duration = Duration::from_secs(20);
@@ -48,7 +48,6 @@ async fn fifty_clients_receive_every_frame_while_one_stalls() {
     for task in tasks {
         all.push(task.await.expect("client task"));
     }
-    let _ = ApiClient::login; // the admin client stays logged in throughout
     // Each client got `frames` consecutive frames, one second of instrument time apart.
     for (i, marks) in all.iter().enumerate() {
         assert_eq!(marks.len(), frames, "client {i} got {} frames", marks.len());

@@ -73,7 +73,7 @@ fn draw(
     };
     let mut chart = ChartBuilder::on(&root)
         .margin(6)
-        .x_label_area_size(22)
+        .x_label_area_size(36)
         .y_label_area_size(70)
         .build_cartesian_2d(-60.0..0.0, lo..hi)
         .map_err(|e| e.to_string())?;
