@@ -100,10 +100,11 @@ impl Browser {
     {
         let outcome = body(self.client.clone()).await;
         // TARATURA_SCREENSHOTS=1 keeps a picture of passing tests too, to look at the pages.
-        if outcome.is_ok() && std::env::var_os("TARATURA_SCREENSHOTS").is_some() {
-            if let Ok(png) = self.client.screenshot().await {
-                let _ = std::fs::write(artifacts_dir(&self.name).join("passed.png"), png);
-            }
+        if outcome.is_ok()
+            && std::env::var_os("TARATURA_SCREENSHOTS").is_some()
+            && let Ok(png) = self.client.screenshot().await
+        {
+            let _ = std::fs::write(artifacts_dir(&self.name).join("passed.png"), png);
         }
         if let Err(err) = outcome {
             let dir = artifacts_dir(&self.name);
