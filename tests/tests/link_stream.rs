@@ -202,3 +202,62 @@ async fn observers_get_403_and_foreign_origins_are_refused() {
             .all(|e| e["user"] != "olga")
     );
 }
+
+#[tokio::test]
+async fn the_one_step_null_brings_an_axis_within_the_null_tolerance() {
+    let server = TaraturaServer::simulated(10.0, &[]).await;
+    let admin = server.admin().await;
+    let status = ready(&admin).await;
+    let (code, _) = admin.post("/api/control/take", json!({})).await;
+    assert_eq!(code, 200);
+    let dac0 = status["dac"][0].as_i64().expect("dac");
+    // Push X about 600 nT off, wait for the filter to settle.
+    admin
+        .command(json!({"command": "set_dac", "axis": "x", "code": dac0 + 280}))
+        .await;
+    let settled =
+        |s: &Value| s["settling"][0] == false && s["dac_codes"][0].as_i64() == Some(dac0 + 280);
+    let deadline = tokio::time::Instant::now() + WAIT;
+    loop {
+        let (_, state) = admin.get("/api/simulator/state").await;
+        if settled(&state) {
+            break;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "never settled: {state}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let mut live = admin.live().await;
+    let _in_flight = live.next_frame(WAIT).await;
+    let before = mean_variation(&live.next_frame(WAIT).await.expect("frame"), 0);
+    assert!(before.abs() > 400.0, "X reads {before} nT before the null");
+
+    let outcome = admin.command(json!({"command": "null", "axis": "x"})).await;
+    assert_eq!(outcome["outcome"], "nulled");
+    let k1 = f(&outcome["k1"]);
+    let moved =
+        outcome["to_code"].as_i64().expect("code") - outcome["from_code"].as_i64().expect("code");
+    // DAC ← DAC − round(R / K1), R being the reading the server saw (≈ ours).
+    assert!(
+        (moved as f64 + before / k1).abs() <= 1.5,
+        "moved {moved} codes for {before} nT, K1 {k1}"
+    );
+    let deadline = tokio::time::Instant::now() + WAIT;
+    loop {
+        let (_, state) = admin.get("/api/simulator/state").await;
+        if state["settling"][0] == false && state["dac_codes"][0] == outcome["to_code"] {
+            // Noise-free display: within half a code (|K1|/2 ≈ 1.06 nT) plus the stored K1's
+            // 0.05 % error on the step (≈ 0.3 nT).
+            let after = f(&state["displayed_nt"][0]);
+            assert!(after.abs() < 1.5, "X reads {after} nT after the null");
+            break;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "never settled after the null: {state}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}

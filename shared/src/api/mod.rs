@@ -7,6 +7,7 @@ pub mod control;
 pub mod health;
 pub mod instrument;
 pub mod live;
+pub mod session;
 pub mod user;
 
 pub use audit::AuditEntry;
@@ -15,4 +16,5 @@ pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};
 pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
 pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
+pub use session::{CalibrationSession, SessionState};
 pub use user::{LoginRequest, Role, UserInfo};
