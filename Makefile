@@ -8,10 +8,15 @@ LISTEN ?= 127.0.0.1:8025
 setup:
 	@scripts/setup
 
-# The front end bundle (dist/), optimised; the server embeds it in release builds.
-ui: setup
+# The front end bundle (dist/), optimised; the server embeds it in release builds. Rebuilt only
+# when its sources change, so that an unchanged bundle does not relink the server.
+UI_SOURCES := $(shell find frontend shared/src -type f) shared/Cargo.toml Trunk.toml Cargo.lock
+
+dist/index.html: $(UI_SOURCES) | setup
 	@echo "== building the front end (trunk, wasm32) =="
 	@time scripts/with-wasm trunk build --release
+
+ui: setup dist/index.html
 
 build: ui
 	@echo "== building target/release/taratura =="
