@@ -1,29 +1,8 @@
 //! Black-box tests of `taratura k1`: the real binary, JSON on stdout.
 
-use std::process::Command;
+mod cli_json;
 
-use serde_json::Value;
-
-fn taratura(args: &[&str]) -> (bool, Value, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_taratura"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    let stderr = String::from_utf8(out.stderr).expect("utf-8 stderr");
-    let stdout = String::from_utf8(out.stdout).expect("utf-8 stdout");
-    let json = if out.status.success() {
-        serde_json::from_str(&stdout).expect("stdout is one JSON document")
-    } else {
-        Value::Null
-    };
-    (out.status.success(), json, stderr)
-}
-
-fn number(v: &Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{key} is not a number in {v}"))
-}
+use cli_json::{number, taratura};
 
 #[test]
 fn report_formula_with_a_negative_dac1() {

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::instrument::{FrameCounters, InstrumentStatus};
 use chrono::TimeDelta;
 
-use crate::protocol::{DataFrame, DecoderStats, GpsStatus};
+use crate::protocol::{DataFrame, DecoderStats};
 
 /// One message on `/api/live`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,20 +87,11 @@ impl LiveFrame {
             temp_sensor_c: frame.temp_sensor_c(),
             temp_electronics_c: frame.temp_electronics_c(),
             supply_v: frame.supply_v(),
-            gps: gps_letter(frame.gps).to_string(),
-            mode: frame.mode as u8,
+            gps: frame.gps.letter().to_string(),
+            mode: frame.mode.byte(),
             free_flash_percent: frame.free_flash_percent,
             counters: FrameCounters::from(stats),
         })
-    }
-}
-
-fn gps_letter(gps: GpsStatus) -> char {
-    match gps {
-        GpsStatus::Active => 'A',
-        GpsStatus::Passive => 'P',
-        GpsStatus::NoAntenna => 'O',
-        GpsStatus::ShortedAntenna => 'S',
     }
 }
 
@@ -133,7 +124,7 @@ mod tests {
     use chrono::{NaiveDate, TimeDelta};
 
     use super::*;
-    use crate::protocol::{AcquisitionMode, InstrumentTime};
+    use crate::protocol::{AcquisitionMode, GpsStatus, InstrumentTime};
 
     fn frame() -> DataFrame {
         let mark = NaiveDate::from_ymd_opt(2026, 12, 12)
