@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Context;
+use tokio::signal::unix::{SignalKind, signal};
 use tracing_subscriber::EnvFilter;
 
 use crate::auth::{CurrentUser, Operator, ensure_first_operator, first_operator_notice};
@@ -89,11 +90,20 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot listen on {}", args.listen))?;
     let local = listener.local_addr().context("reading the bound address")?;
     tracing::info!(version = env!("CARGO_PKG_VERSION"), %local, "taratura listening");
+    // Registered before the banner: a service manager's SIGTERM right after start must stop
+    // the server as cleanly as a Ctrl-C (the recording's last record complete, the database
+    // closed), not kill it.
+    let mut interrupt = signal(SignalKind::interrupt()).context("installing the Ctrl-C handler")?;
+    let mut terminate =
+        signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     // One line on stdout that scripts and tests can wait for.
     println!("taratura listening on http://{local}");
     axum::serve(listener, router)
-        .with_graceful_shutdown(async {
-            let _ = tokio::signal::ctrl_c().await;
+        .with_graceful_shutdown(async move {
+            tokio::select! {
+                _ = interrupt.recv() => {}
+                _ = terminate.recv() => {}
+            }
             tracing::info!("shutting down");
         })
         .await

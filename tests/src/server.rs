@@ -131,6 +131,18 @@ impl TaraturaServer {
         self.data_dir.path()
     }
 
+    /// Stops the server the way a service manager does (SIGTERM) and waits for it to exit;
+    /// its data folder stays until the value is dropped, so a test can inspect what it left.
+    pub async fn terminate(&mut self) -> std::process::ExitStatus {
+        let pid = self.child.id().expect("the server is still running");
+        let pid = nix::unistd::Pid::from_raw(i32::try_from(pid).expect("a pid fits in i32"));
+        nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).expect("send SIGTERM");
+        tokio::time::timeout(Duration::from_secs(10), self.child.wait())
+            .await
+            .expect("taratura did not exit within 10 s of SIGTERM")
+            .expect("waiting for taratura")
+    }
+
     /// The server's process id (for measuring it).
     pub fn pid(&self) -> Option<u32> {
         self.child.id()

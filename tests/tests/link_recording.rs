@@ -10,13 +10,18 @@ const WAIT: Duration = Duration::from_secs(20);
 
 #[tokio::test]
 async fn the_lemibin_file_has_the_exact_header_and_169_byte_records() {
-    let server = TaraturaServer::simulated(10.0, &["--sensor-id", "LEMI025_22_0003"]).await;
+    let mut server = TaraturaServer::simulated(10.0, &["--sensor-id", "LEMI025_22_0003"]).await;
     let admin = server.admin().await;
     admin
         .wait_status(WAIT, "frames", |s: &Value| {
             s["counters"]["frames"].as_u64().unwrap_or(0) >= 20
         })
         .await;
+    // The file grows ten times a second while the server runs: stop it (as a service manager
+    // would) so the reads below and `taratura decode` see the same, final bytes. Stopping must
+    // also leave no torn record behind.
+    let status = server.terminate().await;
+    assert!(status.success(), "taratura exited with {status} on SIGTERM");
     let dir = server.data_dir().join("recordings");
     let files: Vec<_> = std::fs::read_dir(&dir)
         .expect("recordings folder")
