@@ -147,3 +147,146 @@ fn a_file_without_column_header_is_refused() {
         "{message}"
     );
 }
+
+/// Writes a candidate derived from a real day: `H·ratio + offset`, D as is, Z − 3.5 nT, and
+/// the first `gaps` H values missing.
+fn derived_candidate(reference: &std::path::Path, out: &std::path::Path, ratio: f64, gaps: usize) {
+    use taratura_shared::iaga::{IagaValue, parse_iaga, write_iaga};
+    let bytes = std::fs::read(reference).expect("readable");
+    let mut file = parse_iaga(&bytes).expect("a real file parses");
+    for (i, record) in file.records.iter_mut().enumerate() {
+        let [h, d, z, f] = record.values;
+        let h = match h.value() {
+            Some(h) if i >= gaps => IagaValue::from_number(h * ratio + 10.0),
+            _ => IagaValue::from_number(99_999.0),
+        };
+        let z = z.value().map_or(z, |z| IagaValue::from_number(z - 3.5));
+        record.values = [h, d, z, f];
+    }
+    let text = write_iaga(&file.header, &file.records).expect("the strict writer");
+    std::fs::write(out, text).expect("write candidate");
+}
+
+#[test]
+fn compare_recovers_a_known_scale_error_on_a_real_day() {
+    let Some(dir) = testdata() else { return };
+    let reference = dir.join("bou20141104vmin.min");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let candidate = tmp.path().join("candidate.min");
+    derived_candidate(&reference, &candidate, 1.0005, 40);
+    let output = taratura(&[
+        "iaga",
+        "compare",
+        reference.to_str().expect("UTF-8 path"),
+        candidate.to_str().expect("UTF-8 path"),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_slice(&output.stdout).expect("JSON on stdout");
+    assert_eq!(report["reference_station"], "BOU");
+    assert_eq!(report["start"], "2014-11-04T00:00:00Z");
+    assert_eq!(report["end"], "2014-11-04T23:59:00Z");
+    let elements = report["elements"].as_array().expect("elements");
+    let codes: Vec<&str> = elements
+        .iter()
+        .map(|e| e["reference_element"].as_str().expect("code"))
+        .collect();
+    assert_eq!(codes, ["H", "D", "Z", "F"]);
+    let number = |e: &Value, key: &str| e[key].as_f64().unwrap_or_else(|| panic!("{key} in {e}"));
+
+    let h = &elements[0];
+    assert_eq!(h["pairs"], 1440 - 40);
+    // Oracle: the least-squares slope over the two files' H columns as written, split by
+    // whitespace and parsed by the standard library.
+    let column = |path: &std::path::Path| -> Vec<f64> {
+        std::fs::read_to_string(path)
+            .expect("readable")
+            .lines()
+            .filter(|line| line.starts_with("2014-"))
+            .map(|line| {
+                line.split_whitespace()
+                    .nth(3)
+                    .expect("H")
+                    .parse()
+                    .expect("number")
+            })
+            .collect()
+    };
+    let (x, y): (Vec<f64>, Vec<f64>) = column(&reference)
+        .into_iter()
+        .zip(column(&candidate))
+        .filter(|&(x, y)| x < 88_888.0 && y < 88_888.0)
+        .unzip();
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    assert!((number(h, "scale_ratio") - sxy / sxx).abs() < 1e-12, "{h}");
+    // H spans only 62 nT that day and the candidate was rounded to 0.01 nT: rounding a pure
+    // scaling errs in step with the level, so the recovered 500 ppm is off by tens of ppm —
+    // a real limit of a quiet-day comparison, which the plots beside these numbers show.
+    assert!((number(h, "scale_error_ppm") - 500.0).abs() < 100.0, "{h}");
+    assert!(number(h, "scale_ratio_std_error") > 0.0, "{h}");
+    // The mean difference is the offset plus 500 ppm of the ~20 900 nT level.
+    assert!(
+        (number(h, "mean_difference") - (10.0 + 0.0005 * 20_873.0)).abs() < 0.1,
+        "{h}"
+    );
+
+    let d = &elements[1];
+    assert_eq!(number(d, "mean_difference"), 0.0);
+    assert_eq!(number(d, "std_difference"), 0.0);
+    assert!((number(d, "scale_ratio") - 1.0).abs() < 1e-12);
+    let z = &elements[2];
+    assert!((number(z, "mean_difference") + 3.5).abs() < 1e-6, "{z}");
+    assert!(number(z, "std_difference") < 0.01, "{z}");
+}
+
+#[test]
+fn compare_names_what_is_wrong() {
+    let Some(dir) = testdata() else { return };
+    let day4 = dir.join("bou20141104vmin.min");
+    let day5 = dir.join("bou20141105vmin.min");
+    let run = |args: &[&str]| {
+        let output = taratura(args);
+        assert!(!output.status.success(), "{args:?} succeeded");
+        assert!(output.stdout.is_empty());
+        let message = String::from_utf8_lossy(&output.stderr).trim().to_string();
+        assert_eq!(message.lines().count(), 1, "{message}");
+        message
+    };
+    let (p4, p5) = (
+        day4.to_str().expect("UTF-8 path"),
+        day5.to_str().expect("UTF-8 path"),
+    );
+    // Two different days share no minute.
+    let message = run(&["iaga", "compare", p4, p5]);
+    assert!(
+        message.contains("H: 0 sample(s) at common times with values in both series"),
+        "{message}"
+    );
+    let message = run(&["iaga", "compare", p4, p4, "--pair", "H=X"]);
+    assert!(
+        message.contains("the candidate file has no element X (its elements are H,D,Z,F)"),
+        "{message}"
+    );
+    // A malformed pair is a usage error: clap's message, with its hint, and exit status 2.
+    let output = taratura(&["iaga", "compare", p4, p4, "--pair", "=X"]);
+    assert_eq!(output.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&output.stderr);
+    assert!(message.contains("'=X' is not an element pair"), "{message}");
+
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let broken = tmp.path().join("broken.min");
+    std::fs::write(
+        &broken,
+        SMALL.replace("23:59:59.000 181", "23:59:59.000 180"),
+    )
+    .expect("write");
+    let message = run(&["iaga", "compare", p4, broken.to_str().expect("UTF-8 path")]);
+    assert!(message.contains("broken.min"), "{message}");
+    assert!(message.contains("line 4: day of year 180"), "{message}");
+}

@@ -7,6 +7,7 @@
 pub mod api;
 pub mod axis;
 pub mod coefficients;
+pub mod comparison;
 pub mod iaga;
 pub mod math;
 pub mod procedure;

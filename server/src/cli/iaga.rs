@@ -1,4 +1,5 @@
 //! `taratura iaga stats FILE`: summary statistics of an IAGA-2002 file as JSON.
+//! `taratura iaga compare REFERENCE CANDIDATE`: part 3's comparison statistics as JSON.
 
 use std::path::PathBuf;
 
@@ -6,7 +7,8 @@ use anyhow::Context;
 use chrono::{DateTime, SecondsFormat, Utc};
 use clap::{Args, Subcommand};
 use serde_json::{Map, Value, json};
-use taratura_shared::iaga::{IagaStats, iaga_stats};
+use taratura_shared::comparison::{ComparisonReport, ElementPair, compare_iaga};
+use taratura_shared::iaga::{IagaFile, IagaStats, iaga_stats, parse_iaga};
 
 #[derive(Debug, Args)]
 pub struct IagaArgs {
@@ -22,6 +24,20 @@ pub enum IagaCommand {
         /// The IAGA-2002 file (.min, .sec, …).
         file: PathBuf,
     },
+    /// Compare a candidate instrument's file with a reference instrument's file over the
+    /// times both cover (part 3 of the procedure): per element the mean and standard
+    /// deviation of candidate − reference, and the fitted line candidate = ratio · reference +
+    /// offset with the ratio's standard error and its departure from 1 in ppm.
+    Compare {
+        /// The reference magnetometer's IAGA-2002 file.
+        reference: PathBuf,
+        /// The calibrated instrument's IAGA-2002 file, at the same cadence.
+        candidate: PathBuf,
+        /// An element to compare: `H` (same code in both files) or `H=X` (reference H with
+        /// candidate X). Repeat for more; by default every code the two files share.
+        #[arg(long = "pair", value_name = "REF[=CAND]")]
+        pairs: Vec<ElementPair>,
+    },
 }
 
 pub fn run(args: IagaArgs) -> anyhow::Result<()> {
@@ -32,8 +48,34 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
             let json = stats_json(&bytes).with_context(|| file.display().to_string())?;
             println!("{json}");
         }
+        IagaCommand::Compare {
+            reference,
+            candidate,
+            pairs,
+        } => {
+            let reference = read_iaga(&reference)?;
+            let candidate = read_iaga(&candidate)?;
+            let report = compare_iaga(&reference, &candidate, &pairs)?;
+            println!("{}", comparison_json(&report)?);
+        }
     }
     Ok(())
+}
+
+fn read_iaga(path: &std::path::Path) -> anyhow::Result<IagaFile> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    parse_iaga(&bytes).with_context(|| path.display().to_string())
+}
+
+/// The report as JSON, each element with its scale error in ppm beside the ratio.
+pub fn comparison_json(report: &ComparisonReport) -> anyhow::Result<Value> {
+    let mut json = serde_json::to_value(report).context("encoding the comparison")?;
+    if let Some(elements) = json["elements"].as_array_mut() {
+        for (element, compared) in elements.iter_mut().zip(&report.elements) {
+            element["scale_error_ppm"] = Value::from(compared.stats.scale_error_ppm());
+        }
+    }
+    Ok(json)
 }
 
 /// The JSON of `taratura iaga stats` for the bytes of an IAGA-2002 file.

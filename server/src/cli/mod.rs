@@ -33,7 +33,7 @@ pub enum Command {
     Decode(decode::DecodeArgs),
     /// Vendor .def coefficient files: show as JSON, write from JSON.
     Def(def::DefArgs),
-    /// IAGA-2002 files: statistics.
+    /// IAGA-2002 files: statistics, and the comparison of two instruments (part 3).
     Iaga(iaga::IagaArgs),
     /// K1 of one axis from the parallel/antiparallel measurement (JSON on stdout).
     K1(k1::K1Args),

@@ -8,6 +8,7 @@ use super::per_axis::PerAxis;
 use super::precondition::PreconditionStatus;
 use super::step::{Position, StepId};
 use crate::Axis;
+use crate::comparison::ComparisonReport;
 use crate::math::null::NullStep;
 use crate::math::window::{Sample, WindowStats};
 
@@ -78,11 +79,17 @@ pub enum Event {
         time: DateTime<Utc>,
         k2: PerAxis<f64>,
     },
-    /// Part 3: the interval of the comparison with the reference vector magnetometer.
+    /// Part 3: the interval of the comparison with the reference vector magnetometer, and the
+    /// comparison statistics of the day before and of the day after the calibration
+    /// ([`crate::comparison::compare_iaga`]) when their data are at hand.
     ComparisonRecorded {
         start: DateTime<Utc>,
         end: DateTime<Utc>,
         note: String,
+        #[serde(default)]
+        before: Option<Box<ComparisonReport>>,
+        #[serde(default)]
+        after: Option<Box<ComparisonReport>>,
     },
     /// Go back and redo `step`, discarding it and every record depending on it.
     Remeasure { step: StepId },

@@ -218,14 +218,29 @@ impl Procedure {
                     (StepId::WriteK2 { iteration }, Event::K2Written { time, k2 }) => {
                         self.write_k2(iteration, time, k2)?
                     }
-                    (StepId::Comparison, Event::ComparisonRecorded { start, end, note }) => {
+                    (
+                        StepId::Comparison,
+                        Event::ComparisonRecorded {
+                            start,
+                            end,
+                            note,
+                            before,
+                            after,
+                        },
+                    ) => {
                         if end < start {
                             return Err(ProcedureError::Math {
                                 step,
                                 source: MathError::ReversedInterval { start, end },
                             });
                         }
-                        self.comparison = Some(ComparisonRecord::Recorded { start, end, note });
+                        self.comparison = Some(ComparisonRecord::Recorded {
+                            start,
+                            end,
+                            note,
+                            before,
+                            after,
+                        });
                     }
                     (current, _) => {
                         return Err(ProcedureError::WrongStep {

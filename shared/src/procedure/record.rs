@@ -8,6 +8,7 @@ use super::event::Observation;
 use super::per_axis::PerAxis;
 use super::precondition::Coefficient;
 use super::step::StepId;
+use crate::comparison::ComparisonReport;
 use crate::math::k1::{K1Measurement, K1Result};
 use crate::math::k2::{K2Iteration, K2StepPlan};
 use crate::math::window::WindowStats;
@@ -91,6 +92,12 @@ pub enum ComparisonRecord {
         start: DateTime<Utc>,
         end: DateTime<Utc>,
         note: String,
+        /// Statistics before the calibration (the candidate as it came).
+        #[serde(default)]
+        before: Option<Box<ComparisonReport>>,
+        /// Statistics after it: the scale ratios should be nearer 1.
+        #[serde(default)]
+        after: Option<Box<ComparisonReport>>,
     },
     Skipped,
 }

@@ -839,16 +839,65 @@ fn comparison_is_recorded_or_skipped() {
             start: time(86_400),
             end: time(0),
             note: String::new(),
+            before: None,
+            after: None,
         },
     );
     assert!(matches!(err, ProcedureError::Math { .. }));
+    let report = |scale: f64| {
+        let reference: Vec<f64> = (0..1440)
+            .map(|m| 22_000.0 + (m as f64 / 200.0).sin())
+            .collect();
+        let candidate: Vec<f64> = reference.iter().map(|x| scale * x).collect();
+        crate::comparison::ComparisonReport {
+            reference_station: Some("AQU".into()),
+            candidate_station: Some("AQU".into()),
+            start: Some(time(0)),
+            end: Some(time(86_340)),
+            elements: vec![crate::comparison::ElementComparison {
+                reference_element: "X".into(),
+                candidate_element: "X".into(),
+                stats: crate::comparison::compare_pairs("X", &reference, &candidate)
+                    .expect("stats"),
+            }],
+        }
+    };
     p.apply(Event::ComparisonRecorded {
         start: time(0),
         end: time(86_400),
         note: "DMI FGE at L'Aquila".to_string(),
+        before: Some(Box::new(report(1.0021))),
+        after: Some(Box::new(report(1.000_02))),
     })
     .expect("comparison");
     assert_eq!(p.current_step_id(), StepId::Done);
+    // The statistics are kept with the record and survive a resume.
+    let resumed: Procedure =
+        serde_json::from_str(&serde_json::to_string(&p).expect("save")).expect("resume");
+    match &resumed.results().comparison {
+        Some(record::ComparisonRecord::Recorded {
+            before: Some(before),
+            after: Some(after),
+            ..
+        }) => {
+            assert!((before.elements[0].stats.scale_error_ppm() - 2100.0).abs() < 1e-6);
+            assert!((after.elements[0].stats.scale_error_ppm() - 20.0).abs() < 1e-6);
+        }
+        other => panic!("comparison record {other:?}"),
+    }
+    // A record saved before the statistics existed still reads.
+    let old: record::ComparisonRecord = serde_json::from_str(
+        r#"{"kind":"recorded","start":"2015-03-25T00:00:00Z","end":"2015-03-26T00:00:00Z","note":""}"#,
+    )
+    .expect("old record");
+    assert!(matches!(
+        old,
+        record::ComparisonRecord::Recorded {
+            before: None,
+            after: None,
+            ..
+        }
+    ));
     assert!(matches!(
         refused(&mut p, Event::SkipComparison),
         ProcedureError::WrongStep { .. }

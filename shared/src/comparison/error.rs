@@ -1,0 +1,50 @@
+//! Why a comparison cannot give numbers.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ComparisonError {
+    #[error(
+        "{element}: {pairs} sample(s) at common times with values in both series; at least \
+         {required} needed"
+    )]
+    TooFewPairs {
+        element: String,
+        pairs: usize,
+        required: usize,
+    },
+    #[error(
+        "{element}: the reference does not vary over the common interval (all {pairs} values \
+         equal), so no scale ratio can be fitted"
+    )]
+    ConstantReference { element: String, pairs: usize },
+    #[error("{element}: value {index} of the {series} is not a finite number ({value})")]
+    NotFinite {
+        element: String,
+        series: &'static str,
+        index: usize,
+        value: f64,
+    },
+    #[error("{element}: the reference has {reference} values but the candidate {candidate}")]
+    LengthMismatch {
+        element: String,
+        reference: usize,
+        candidate: usize,
+    },
+    #[error("the {series} file has no element {element} (its elements are {available})")]
+    UnknownElement {
+        series: &'static str,
+        element: String,
+        available: String,
+    },
+    #[error(
+        "the two files have no element code in common (reference {reference}, candidate \
+         {candidate}): name the pairs to compare"
+    )]
+    NoCommonElement {
+        reference: String,
+        candidate: String,
+    },
+    #[error("no element pairs to compare")]
+    NoPairs,
+}

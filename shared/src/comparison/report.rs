@@ -1,0 +1,302 @@
+//! Comparing two IAGA-2002 files element by element: the numbers beside part 3's overlay
+//! plots.
+
+use chrono::{DateTime, NaiveDateTime, Utc};
+use serde::{Deserialize, Serialize};
+
+use super::align::{TimedValue, pair_by_time};
+use super::component::{ComponentComparison, compare_pairs};
+use super::error::ComparisonError;
+use crate::iaga::IagaFile;
+
+/// Which column of the reference is compared with which column of the candidate.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ElementPair {
+    pub reference: String,
+    pub candidate: String,
+}
+
+impl std::str::FromStr for ElementPair {
+    type Err = String;
+
+    /// `H` (the same code in both files) or `H=X` (reference `H` against candidate `X`).
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let (reference, candidate) = text.split_once('=').unwrap_or((text, text));
+        let (reference, candidate) = (reference.trim(), candidate.trim());
+        if reference.is_empty() || candidate.is_empty() {
+            return Err(format!(
+                "'{text}' is not an element pair: write a code (H) or reference=candidate (H=X)"
+            ));
+        }
+        Ok(ElementPair {
+            reference: reference.to_string(),
+            candidate: candidate.to_string(),
+        })
+    }
+}
+
+/// One compared column pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ElementComparison {
+    pub reference_element: String,
+    pub candidate_element: String,
+    #[serde(flatten)]
+    pub stats: ComponentComparison,
+}
+
+/// The comparison of a candidate file with a reference file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComparisonReport {
+    pub reference_station: Option<String>,
+    pub candidate_station: Option<String>,
+    /// The interval both files cover (UT); `None` when they do not overlap.
+    pub start: Option<DateTime<Utc>>,
+    pub end: Option<DateTime<Utc>>,
+    pub elements: Vec<ElementComparison>,
+}
+
+/// Compares `candidate` with `reference` for each pair, or — with no pairs given — for every
+/// element code the two files share, in the reference's column order.
+pub fn compare_iaga(
+    reference: &IagaFile,
+    candidate: &IagaFile,
+    pairs: &[ElementPair],
+) -> Result<ComparisonReport, ComparisonError> {
+    let pairs = if pairs.is_empty() {
+        common_elements(reference, candidate)?
+    } else {
+        pairs.to_vec()
+    };
+    let mut elements = Vec::with_capacity(pairs.len());
+    for pair in &pairs {
+        let column_r = column(reference, "reference", &pair.reference)?;
+        let column_c = column(candidate, "candidate", &pair.candidate)?;
+        let (x, y) = pair_by_time(&series(reference, column_r), &series(candidate, column_c));
+        let name = if pair.reference == pair.candidate {
+            pair.reference.clone()
+        } else {
+            format!("{}={}", pair.reference, pair.candidate)
+        };
+        elements.push(ElementComparison {
+            reference_element: reference.header.elements[column_r].clone(),
+            candidate_element: candidate.header.elements[column_c].clone(),
+            stats: compare_pairs(&name, &x, &y)?,
+        });
+    }
+    if elements.is_empty() {
+        return Err(ComparisonError::NoPairs);
+    }
+    let (start, end) = overlap(reference, candidate);
+    Ok(ComparisonReport {
+        reference_station: reference.header.station().map(str::to_string),
+        candidate_station: candidate.header.station().map(str::to_string),
+        start,
+        end,
+        elements,
+    })
+}
+
+fn common_elements(
+    reference: &IagaFile,
+    candidate: &IagaFile,
+) -> Result<Vec<ElementPair>, ComparisonError> {
+    let common: Vec<ElementPair> = reference
+        .header
+        .elements
+        .iter()
+        .filter(|code| {
+            candidate
+                .header
+                .elements
+                .iter()
+                .any(|other| other.eq_ignore_ascii_case(code))
+        })
+        .map(|code| ElementPair {
+            reference: code.clone(),
+            candidate: code.clone(),
+        })
+        .collect();
+    if common.is_empty() {
+        Err(ComparisonError::NoCommonElement {
+            reference: reference.header.elements.join(","),
+            candidate: candidate.header.elements.join(","),
+        })
+    } else {
+        Ok(common)
+    }
+}
+
+fn column(file: &IagaFile, series: &'static str, code: &str) -> Result<usize, ComparisonError> {
+    file.header
+        .elements
+        .iter()
+        .position(|element| element.eq_ignore_ascii_case(code))
+        .ok_or_else(|| ComparisonError::UnknownElement {
+            series,
+            element: code.to_string(),
+            available: file.header.elements.join(","),
+        })
+}
+
+fn series(file: &IagaFile, column: usize) -> Vec<TimedValue<NaiveDateTime>> {
+    file.records
+        .iter()
+        .map(|record| TimedValue {
+            time: record.time,
+            value: record.values[column].value(),
+        })
+        .collect()
+}
+
+fn span(file: &IagaFile) -> Option<(NaiveDateTime, NaiveDateTime)> {
+    let first = file.records.iter().map(|r| r.time).min()?;
+    let last = file.records.iter().map(|r| r.time).max()?;
+    Some((first, last))
+}
+
+fn overlap(a: &IagaFile, b: &IagaFile) -> (Option<DateTime<Utc>>, Option<DateTime<Utc>>) {
+    match (span(a), span(b)) {
+        (Some((a0, a1)), Some((b0, b1))) if a0.max(b0) <= a1.min(b1) => {
+            (Some(a0.max(b0).and_utc()), Some(a1.min(b1).and_utc()))
+        }
+        _ => (None, None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::iaga::{DataRecord, IagaHeader, IagaValue, parse_iaga, write_iaga};
+
+    fn file(elements: [&str; 4], start_minute: i64, values: impl Fn(i64) -> [f64; 4]) -> IagaFile {
+        let records = crate::iaga::STANDARD_LABELS
+            .iter()
+            .map(|&label| crate::iaga::HeaderRecord {
+                label: label.into(),
+                value: match label {
+                    "Format" => "IAGA-2002",
+                    "IAGA CODE" => "TST",
+                    _ => "test",
+                }
+                .into(),
+            })
+            .collect();
+        let header = IagaHeader::new(records, vec![], elements.map(String::from));
+        let base = chrono::NaiveDate::from_ymd_opt(2015, 3, 25)
+            .and_then(|d| d.and_hms_opt(0, 0, 0))
+            .expect("date");
+        let records = (start_minute..start_minute + 600)
+            .map(|m| {
+                DataRecord::new(
+                    base + chrono::Duration::minutes(m),
+                    values(m).map(IagaValue::from_number),
+                )
+            })
+            .collect();
+        IagaFile { header, records }
+    }
+
+    fn wave(m: i64) -> f64 {
+        30.0 * (m as f64 / 90.0).sin()
+    }
+
+    #[test]
+    fn shared_elements_are_compared_over_the_overlap() {
+        let reference = file(["X", "Y", "Z", "F"], 0, |m| {
+            [
+                22_000.0 + wave(m),
+                150.0 - wave(m),
+                41_000.0 + 0.5 * wave(m),
+                99_999.0,
+            ]
+        });
+        // The candidate reads X 400 ppm high, has its own baselines, and starts 100 min later.
+        let candidate = file(["X", "Y", "Z", "T"], 100, |m| {
+            [
+                1.0004 * (22_000.0 + wave(m)) - 8_800.0,
+                150.0 - wave(m) + 3.0,
+                41_000.0 + 0.5 * wave(m) - 2.0,
+                21.5,
+            ]
+        });
+        // Through the strict writer and the reader, as the files would come from disk.
+        let reference = parse_iaga(
+            write_iaga(&reference.header, &reference.records)
+                .expect("write")
+                .as_bytes(),
+        )
+        .expect("read");
+        let report = compare_iaga(&reference, &candidate, &[]).expect("report");
+        let codes: Vec<_> = report
+            .elements
+            .iter()
+            .map(|e| e.reference_element.as_str())
+            .collect();
+        assert_eq!(codes, ["X", "Y", "Z"]);
+        let x = &report.elements[0].stats;
+        assert_eq!(x.pairs, 500);
+        // The reference went through a two-decimal file: rounding by up to 0.005 nT against a
+        // ±30 nT wave leaves the ratio uncertain by a few ppm, and the fit says how much.
+        let sigma_ppm = x.scale_ratio_std_error * 1e6;
+        assert!(sigma_ppm > 1.0 && sigma_ppm < 10.0, "{sigma_ppm}");
+        assert!(
+            (x.scale_error_ppm() - 400.0).abs() < 3.0 * sigma_ppm,
+            "{} ± {sigma_ppm}",
+            x.scale_error_ppm()
+        );
+        let y = &report.elements[1].stats;
+        assert!((y.mean_difference - 3.0).abs() < 0.01);
+        assert!((y.scale_ratio - 1.0).abs() < 1e-3);
+        let z = &report.elements[2].stats;
+        assert!((z.mean_difference + 2.0).abs() < 0.01);
+        assert_eq!(report.reference_station.as_deref(), Some("TST"));
+        assert_eq!(
+            report.start.map(|t| t.to_rfc3339()),
+            Some("2015-03-25T01:40:00+00:00".to_string())
+        );
+        assert_eq!(
+            report.end.map(|t| t.to_rfc3339()),
+            Some("2015-03-25T09:59:00+00:00".to_string())
+        );
+    }
+
+    #[test]
+    fn named_pairs_compare_different_codes_and_unknown_codes_are_named() {
+        let reference = file(["H", "D", "Z", "F"], 0, |m| {
+            [20_000.0 + wave(m), 1.0, 2.0, 3.0]
+        });
+        let candidate = file(["X", "Y", "Z", "F"], 0, |m| {
+            [20_010.0 + wave(m), 1.0, 2.0, 3.0]
+        });
+        let pair: ElementPair = "H=X".parse().expect("pair");
+        let report = compare_iaga(&reference, &candidate, &[pair]).expect("report");
+        assert_eq!(report.elements[0].candidate_element, "X");
+        assert!((report.elements[0].stats.mean_difference - 10.0).abs() < 1e-9);
+
+        let err = compare_iaga(&reference, &candidate, &["Q".parse().expect("pair")]);
+        assert_eq!(
+            err.map_err(|e| e.to_string()),
+            Err("the reference file has no element Q (its elements are H,D,Z,F)".to_string())
+        );
+        assert!("=X".parse::<ElementPair>().is_err());
+    }
+
+    #[test]
+    fn files_without_shared_codes_or_times_are_refused() {
+        let reference = file(["H", "D", "Z", "F"], 0, |m| [wave(m); 4]);
+        let candidate = file(["X", "Y", "U", "T"], 0, |m| [wave(m); 4]);
+        assert!(matches!(
+            compare_iaga(&reference, &candidate, &[]),
+            Err(ComparisonError::NoCommonElement { .. })
+        ));
+        let later = file(["H", "D", "Z", "F"], 10_000, |m| [wave(m); 4]);
+        let err = compare_iaga(&reference, &later, &[]).map_err(|e| e.to_string());
+        assert_eq!(
+            err,
+            Err(
+                "H: 0 sample(s) at common times with values in both series; at least 3 needed"
+                    .to_string()
+            )
+        );
+    }
+}
