@@ -59,8 +59,8 @@ async fn a_write_goes_through_stop_and_start_keeps_a_backup_and_reads_back_equal
         f32_of(&after["stored_coefficients"]["K2x"]),
         f32_of(&new["K2x"])
     );
-    // The firmware saw the backup read, then stop, write, read back, start — in that order,
-    // each while stopped.
+    // One stop: the check that the instrument still holds the backed-up set, the write, the
+    // read-back, then start — in that order, each while stopped.
     let sent: Vec<String> = after["recent_commands"].as_array().expect("list")[commands_before..]
         .iter()
         .map(|c| {
@@ -73,8 +73,6 @@ async fn a_write_goes_through_stop_and_start_keeps_a_backup_and_reads_back_equal
         [
             "StopAcquisition",
             "ReadCoefficients2",
-            "StartAcquisition",
-            "StopAcquisition",
             "SetCoefficients2",
             "ReadCoefficients2",
             "StartAcquisition",

@@ -1,5 +1,6 @@
 //! Writing coefficients safely: plausibility, the 1 % rule, a backup of what the instrument
-//! holds now, the write, and a read-back compared bit for bit.
+//! holds now (verified in the same stop as the write), the write, and a read-back compared bit
+//! for bit.
 
 use chrono::Utc;
 use taratura_shared::api::CommandOutcome;
@@ -36,8 +37,15 @@ pub async fn write(
         )));
     }
 
-    // The backup is what the instrument holds now, read fresh, not what we believe it holds.
-    let current = read_coefficients(instrument).await?;
+    // The backup must be what the instrument holds. The driver knows the set from its last
+    // read or write; the write below goes on only if the instrument still holds exactly that
+    // set, checked in the same stop as the write, so the backup is never stale and acquisition
+    // stops once. Without a known set, read it first (a stop of its own).
+    let current = match instrument.status().coefficients {
+        Some(known) => known,
+        None => read_coefficients(instrument).await?,
+    };
+    let expected = current.to_protocol_block();
     let changes = current.diff(&requested);
     let large: Vec<String> = changes
         .iter()
@@ -65,7 +73,10 @@ pub async fn write(
         .await?;
 
     let read_back = match instrument
-        .execute(DriverCommand::WriteCoefficients(block))
+        .execute(DriverCommand::ReplaceCoefficients {
+            expected,
+            new: block,
+        })
         .await?
     {
         DriverReply::Coefficients(read_back) => read_back,

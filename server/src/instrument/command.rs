@@ -20,6 +20,14 @@ pub enum DriverCommand {
     /// Write the 20 coefficients (0x35), then read them back (0x36): replies with the
     /// read-back block.
     WriteCoefficients([f32; COEFFICIENTS2_LEN]),
+    /// Within one stop: read the coefficients (0x36) and go on only if the instrument still
+    /// holds `expected` bit for bit — the set the caller checked and backed up — then write
+    /// `new` (0x35) and read it back (0x36). Replies with the read-back block; one stop/start
+    /// cycle instead of two (a backup read, then the write).
+    ReplaceCoefficients {
+        expected: [f32; COEFFICIENTS2_LEN],
+        new: [f32; COEFFICIENTS2_LEN],
+    },
     /// Set the instrument clock (0x32). The time is what the clock should read when the
     /// command is issued: the time spent stopping acquisition first is added to it.
     SetTime(DateTime<Utc>),
@@ -45,7 +53,9 @@ impl DriverCommand {
             DriverCommand::Start => CommandCode::StartAcquisition,
             DriverCommand::Stop => CommandCode::StopAcquisition,
             DriverCommand::ReadCoefficients => CommandCode::ReadCoefficients2,
-            DriverCommand::WriteCoefficients(_) => CommandCode::SetCoefficients2,
+            DriverCommand::WriteCoefficients(_) | DriverCommand::ReplaceCoefficients { .. } => {
+                CommandCode::SetCoefficients2
+            }
             DriverCommand::SetTime(_) => CommandCode::SetTime,
             DriverCommand::ReadConfig => CommandCode::ReadConfig,
             DriverCommand::ReadTime => CommandCode::ReadTime,
@@ -63,7 +73,9 @@ impl DriverCommand {
             DriverCommand::Start => "start acquisition",
             DriverCommand::Stop => "stop acquisition",
             DriverCommand::ReadCoefficients => "read coefficients",
-            DriverCommand::WriteCoefficients(_) => "write coefficients",
+            DriverCommand::WriteCoefficients(_) | DriverCommand::ReplaceCoefficients { .. } => {
+                "write coefficients"
+            }
             DriverCommand::SetTime(_) => "set time",
             DriverCommand::ReadConfig => "read config",
             DriverCommand::ReadTime => "read time",

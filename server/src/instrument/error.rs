@@ -57,6 +57,13 @@ pub enum InstrumentError {
     /// An argument cannot be sent to the instrument; nothing was sent.
     #[error("invalid {what}: {detail}; nothing was sent")]
     InvalidArgument { what: &'static str, detail: String },
+    /// The instrument no longer holds the set a write was checked against (changed from its
+    /// own menu, or by another program): nothing was written.
+    #[error(
+        "the instrument's coefficients changed since they were checked ({detail}); nothing was \
+         written: check the set now in the instrument and write again"
+    )]
+    CoefficientsChanged { detail: String },
     /// The serial line failed or closed while the command was in progress.
     #[error("the link to the instrument was lost during the command: {reason}")]
     LinkLost { reason: String },
@@ -82,6 +89,8 @@ pub enum Step {
     StopAcquisition,
     /// The command itself.
     Command(CommandCode),
+    /// Reading the coefficients before writing, to check they are the backed-up set (0x36).
+    ReadBeforeWrite,
     /// Reading the coefficients back after writing them (0x36).
     ReadBack,
 }
@@ -91,6 +100,7 @@ impl std::fmt::Display for Step {
         match self {
             Step::StopAcquisition => f.write_str("stopping acquisition (0x38)"),
             Step::Command(code) => write!(f, "{code}"),
+            Step::ReadBeforeWrite => f.write_str("reading the coefficients before writing (0x36)"),
             Step::ReadBack => f.write_str("reading the coefficients back (0x36)"),
         }
     }

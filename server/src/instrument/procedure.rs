@@ -3,6 +3,7 @@
 
 use std::time::Duration;
 
+use taratura_shared::coefficients::CoefficientKey;
 use taratura_shared::protocol::command::COEFFICIENTS2_LEN;
 use taratura_shared::protocol::{Answer, Command, CommandCode, Precondition};
 use tokio::io::{AsyncRead, AsyncWrite};
@@ -12,6 +13,20 @@ use super::command::{DriverCommand, DriverReply};
 use super::error::{InstrumentError, Restart, Step};
 use super::reply::{reply_of, to_protocol};
 use super::session::{Event, Session};
+
+/// The coefficients whose bits differ, by `.def` name, as "K2x expected 9.487e-5 holds 9.5e-5".
+fn changed_coefficients(
+    expected: &[f32; COEFFICIENTS2_LEN],
+    held: &[f32; COEFFICIENTS2_LEN],
+) -> Vec<String> {
+    expected
+        .iter()
+        .zip(held)
+        .zip(CoefficientKey::ALL)
+        .filter(|((e, h), _)| e.to_bits() != h.to_bits())
+        .map(|((e, h), key)| format!("{} expected {e:e} holds {h:e}", key.def_name()))
+        .collect()
+}
 
 /// Why the firmware refuses a command while stopped, and what the operator should do.
 fn needs_recording(code: CommandCode) -> &'static str {
@@ -145,13 +160,31 @@ where
         // Bytes of a frame cut short by the stop can never complete: drop them so they are
         // not mistaken for the start of one in front of the answer.
         self.codec.discard(&mut self.buf);
+        if let DriverCommand::ReplaceCoefficients { expected, .. } = command {
+            let held = self
+                .read_coefficients()
+                .await
+                .map_err(|error| (Step::ReadBeforeWrite, error))?;
+            let changed = changed_coefficients(&expected, &held);
+            if !changed.is_empty() {
+                return Err((
+                    Step::ReadBeforeWrite,
+                    InstrumentError::CoefficientsChanged {
+                        detail: changed.join(", "),
+                    },
+                ));
+            }
+        }
         let first = to_protocol(&command, issued_at.elapsed())
             .map_err(|error| (Step::Command(command.code()), error))?;
         let step = Step::Command(first.code());
         let answer = self.transact(first).await.map_err(|error| (step, error))?;
         let reply = reply_of(&first, answer).map_err(|error| (step, error))?;
         match (command, reply) {
-            (DriverCommand::WriteCoefficients(_), _) => {
+            (
+                DriverCommand::WriteCoefficients(_) | DriverCommand::ReplaceCoefficients { .. },
+                _,
+            ) => {
                 let block = self
                     .read_coefficients()
                     .await

@@ -20,7 +20,8 @@ pub(super) fn to_protocol(
         DriverCommand::Start => Command::StartAcquisition,
         DriverCommand::Stop => Command::StopAcquisition,
         DriverCommand::ReadCoefficients => Command::ReadCoefficients2,
-        DriverCommand::WriteCoefficients(block) => {
+        DriverCommand::WriteCoefficients(block)
+        | DriverCommand::ReplaceCoefficients { new: block, .. } => {
             if let Some((index, value)) = block.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(InstrumentError::InvalidArgument {
                     what: "coefficients",

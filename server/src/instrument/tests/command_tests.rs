@@ -193,6 +193,78 @@ async fn write_coefficients_writes_reads_back_and_returns_the_read_back() {
 }
 
 #[tokio::test(start_paused = true)]
+async fn replace_checks_the_held_set_and_writes_in_one_stop() {
+    let held = FakeConfig::default().coefficients;
+    let mut new_block = held;
+    new_block[11] *= 1.0003;
+    let (handle, mut received) = connect(FakeConfig::default()).await;
+    let reply = handle
+        .execute(DriverCommand::ReplaceCoefficients {
+            expected: held,
+            new: new_block,
+        })
+        .await;
+    assert_eq!(reply, Ok(DriverReply::Coefficients(new_block)));
+    assert_eq!(
+        commands(&drain(&mut received)),
+        vec![
+            Command::StopAcquisition,
+            Command::ReadCoefficients2,
+            Command::SetCoefficients2(new_block),
+            Command::ReadCoefficients2,
+            Command::StartAcquisition
+        ]
+    );
+    assert_eq!(
+        handle.status().coefficients,
+        Some(Coefficients::from_protocol_block(new_block))
+    );
+    assert!(handle.status().recording);
+}
+
+#[tokio::test(start_paused = true)]
+async fn replace_writes_nothing_when_the_instrument_holds_another_set() {
+    let held = FakeConfig::default().coefficients;
+    let mut believed = held;
+    believed[3] = 7.75;
+    let (handle, mut received) = connect(FakeConfig::default()).await;
+    let error = handle
+        .execute(DriverCommand::ReplaceCoefficients {
+            expected: believed,
+            new: [0.5; 20],
+        })
+        .await
+        .expect_err("the held set differs");
+    let InstrumentError::StepFailed { step, restart, .. } = &error else {
+        panic!("expected a failed step: {error}");
+    };
+    assert_eq!(
+        (*step, restart),
+        (Step::ReadBeforeWrite, &Restart::Restarted)
+    );
+    assert_eq!(
+        error.root(),
+        &InstrumentError::CoefficientsChanged {
+            detail: format!("Ax2 expected 7.75e0 holds {:e}", held[3]),
+        }
+    );
+    assert!(error.to_string().contains("nothing was written"), "{error}");
+    // Read, not written; acquisition running again; the driver now knows the held set.
+    assert_eq!(
+        commands(&drain(&mut received)),
+        vec![
+            Command::StopAcquisition,
+            Command::ReadCoefficients2,
+            Command::StartAcquisition
+        ]
+    );
+    assert_eq!(
+        handle.status().coefficients,
+        Some(Coefficients::from_protocol_block(held))
+    );
+}
+
+#[tokio::test(start_paused = true)]
 async fn an_unanswered_read_is_retried_then_times_out_and_acquisition_restarts() {
     let (handle, mut received) = connect(FakeConfig {
         mute: vec![CommandCode::ReadCoefficients2],
