@@ -28,6 +28,9 @@ pub enum ApiError {
     /// Nothing to talk to (no instrument configured, the link is down): 503.
     #[error("{0}")]
     Unavailable(String),
+    /// Too many failed logins for a name: 429, with the seconds to wait in `Retry-After`.
+    #[error("{message}")]
+    TooManyRequests { message: String, retry_after_s: u64 },
     /// The instrument did not do what was asked (timeout, bad answer, read-back mismatch): 502.
     #[error("{0}")]
     Instrument(String),
@@ -45,6 +48,11 @@ impl IntoResponse for ApiError {
             ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::Instrument(_) => StatusCode::BAD_GATEWAY,
+            ApiError::TooManyRequests { retry_after_s, .. } => {
+                let body = Json(json!({ "error": self.to_string() }));
+                let retry = [(axum::http::header::RETRY_AFTER, retry_after_s.to_string())];
+                return (StatusCode::TOO_MANY_REQUESTS, retry, body).into_response();
+            }
             ApiError::Internal(err) => {
                 tracing::error!(error = ?err, "internal error");
                 StatusCode::INTERNAL_SERVER_ERROR

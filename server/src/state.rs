@@ -8,7 +8,7 @@ use std::sync::RwLock;
 use taratura_shared::api::LiveMessage;
 use taratura_shared::settings::Tolerances;
 
-use crate::auth::ControlLock;
+use crate::auth::{ControlLock, LoginThrottle};
 use crate::error::ApiError;
 use crate::instrument::{InstrumentHandle, ReceivedFrame};
 use crate::live::LiveHub;
@@ -36,6 +36,8 @@ pub struct AppState {
     pub latest_frame: RwLock<Option<Arc<ReceivedFrame>>>,
     /// The procedure's tolerances (the report's defaults).
     pub tolerances: Tolerances,
+    /// Failed logins per name, to slow down password guessing.
+    pub login_throttle: LoginThrottle,
 }
 
 impl AppState {
@@ -55,6 +57,7 @@ impl AppState {
             instrument: None,
             latest_frame: RwLock::new(None),
             tolerances: Tolerances::default(),
+            login_throttle: LoginThrottle::default(),
         }
     }
 

@@ -1,6 +1,7 @@
 //! `POST /api/login`, `POST /api/logout`, `GET /api/me`.
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use anyhow::anyhow;
 use axum::extract::State;
@@ -28,15 +29,38 @@ async fn login(
     State(state): State<Arc<AppState>>,
     ApiJson(request): ApiJson<LoginRequest>,
 ) -> Result<Response, ApiError> {
+    // A locked name is refused before its password is even hashed.
+    if let Err(wait) = state.login_throttle.check(&request.name, Instant::now()) {
+        let seconds = wait.as_secs() + 1;
+        tracing::warn!(name = %request.name, seconds, "login refused: name locked after failures");
+        return Err(ApiError::TooManyRequests {
+            message: format!(
+                "too many failed logins as '{}': try again in {seconds} s",
+                request.name
+            ),
+            retry_after_s: seconds,
+        });
+    }
     let Some(user) = state
         .storage
         .verify_password(&request.name, &request.password)
         .await?
     else {
-        tracing::warn!(name = %request.name, "login refused");
+        let lock = state.login_throttle.failed(&request.name, Instant::now());
+        tracing::warn!(name = %request.name, locked_s = lock.map(|l| l.as_secs()), "login refused");
         // Which of the two was wrong is not told.
-        return Err(ApiError::Unauthorized("wrong user name or password".into()));
+        let message = match lock {
+            Some(lock) => format!(
+                "wrong user name or password; after repeated failures, logins as '{}' are \
+                 paused for {} s",
+                request.name,
+                lock.as_secs()
+            ),
+            None => "wrong user name or password".into(),
+        };
+        return Err(ApiError::Unauthorized(message));
     };
+    state.login_throttle.succeeded(&request.name);
     let token = state
         .storage
         .create_session(&user.name, SESSION_LIFETIME)
@@ -104,6 +128,48 @@ mod tests {
             attributes,
             "HttpOnly; SameSite=Strict; Path=/; Max-Age=604800"
         );
+    }
+
+    #[tokio::test]
+    async fn repeated_wrong_passwords_lock_the_name_for_a_while() {
+        let state = state_with_users().await;
+        let attempt = |name: &'static str, password: &'static str| {
+            let state = state.clone();
+            async move {
+                let body = format!(r#"{{"name": "{name}", "password": "{password}"}}"#);
+                call(&state, Method::POST, "/api/login", None, Some(&body)).await
+            }
+        };
+        for _ in 0..crate::auth::throttle::FREE_ATTEMPTS {
+            let response = attempt("anna", "guess").await;
+            assert_eq!(response.status, StatusCode::UNAUTHORIZED);
+            assert_eq!(
+                response.json,
+                json!({"error": "wrong user name or password"})
+            );
+        }
+        let response = attempt("anna", "guess").await;
+        assert_eq!(response.status, StatusCode::UNAUTHORIZED);
+        assert_eq!(
+            response.json["error"],
+            "wrong user name or password; after repeated failures, logins as 'anna' are \
+             paused for 30 s"
+        );
+        // Now even the right password waits, and the client is told how long.
+        let response = attempt("anna", "anna-password").await;
+        assert_eq!(response.status, StatusCode::TOO_MANY_REQUESTS);
+        let retry: u64 = response.headers[header::RETRY_AFTER]
+            .to_str()
+            .expect("ascii")
+            .parse()
+            .expect("seconds");
+        assert!((1..=31).contains(&retry), "{retry}");
+        assert_eq!(
+            response.json["error"],
+            format!("too many failed logins as 'anna': try again in {retry} s")
+        );
+        // Other accounts are not affected.
+        assert_eq!(attempt("zoe", "zoe-password").await.status, StatusCode::OK);
     }
 
     #[tokio::test]
