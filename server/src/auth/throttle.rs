@@ -45,14 +45,14 @@ impl LoginThrottle {
     /// Records a failed login; returns the lock it starts, if any.
     pub fn failed(&self, name: &str, now: Instant) -> Option<Duration> {
         let mut names = self.names.lock().unwrap_or_else(|e| e.into_inner());
-        if names.len() >= MAX_NAMES && !names.contains_key(name) {
-            if let Some(oldest) = names
+        if names.len() >= MAX_NAMES
+            && !names.contains_key(name)
+            && let Some(oldest) = names
                 .iter()
                 .min_by_key(|(_, f)| f.last)
                 .map(|(n, _)| n.clone())
-            {
-                names.remove(&oldest);
-            }
+        {
+            names.remove(&oldest);
         }
         let entry = names.entry(name.to_string()).or_insert(Failures {
             count: 0,
