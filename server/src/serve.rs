@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Context;
+use axum::serve::ListenerExt;
 use tokio::signal::unix::{SignalKind, signal};
 use tracing_subscriber::EnvFilter;
 
@@ -89,6 +90,13 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         .await
         .with_context(|| format!("cannot listen on {}", args.listen))?;
     let local = listener.local_addr().context("reading the bound address")?;
+    // Live messages are small writes: without TCP_NODELAY, Nagle's algorithm holds one back
+    // until the browser's delayed ACK (40 ms on Linux) — the tail the latency bench showed.
+    let listener = listener.tap_io(|tcp| {
+        if let Err(error) = tcp.set_nodelay(true) {
+            tracing::debug!(%error, "cannot set TCP_NODELAY on a connection");
+        }
+    });
     tracing::info!(version = env!("CARGO_PKG_VERSION"), %local, "taratura listening");
     // Registered before the banner: a service manager's SIGTERM right after start must stop
     // the server as cleanly as a Ctrl-C (the recording's last record complete, the database

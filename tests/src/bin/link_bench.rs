@@ -2,6 +2,9 @@
 //! received by WebSocket clients (p50/p99) with 1 and 100 clients, and the server's resident
 //! memory with 100 clients. Prints figures; asserts nothing.
 //!
+//! The latency is split at the server's decode (the frame's `received_at`, wall clock): pty →
+//! decoded is the serial side, decoded → client the fan-out and WebSocket side.
+//!
 //! The bench plays the instrument itself on a pseudo-terminal, so it knows to the microsecond
 //! when each frame was written: `cargo run --release -p taratura-tests --bin link_bench`
 //! (uses `$TARATURA_BIN` or `target/release/taratura`).
@@ -44,6 +47,13 @@ fn frame(mark: NaiveDateTime) -> [u8; 153] {
     .encode()
 }
 
+/// One frame's way: in total (monotonic clock) and split at the server's decode (wall clock).
+struct Latency {
+    total_ms: f64,
+    serial_ms: f64,
+    fan_out_ms: f64,
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
     sorted[i.min(sorted.len() - 1)]
@@ -69,7 +79,7 @@ async fn main() -> anyhow::Result<()> {
     let mut master = std::fs::File::from(pty.master);
 
     // The instrument: a frame every 100 ms, its write time kept by GPS mark.
-    let written: Arc<Mutex<HashMap<i64, Instant>>> = Arc::default();
+    let written: Arc<Mutex<HashMap<i64, (Instant, chrono::DateTime<Utc>)>>> = Arc::default();
     let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let writer = {
         let written = written.clone();
@@ -81,12 +91,12 @@ async fn main() -> anyhow::Result<()> {
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 mark += TimeDelta::seconds(1);
                 let bytes = frame(mark);
-                let now = Instant::now();
+                let (now, wall) = (Instant::now(), Utc::now());
                 if master.write_all(&bytes).is_err() {
                     break;
                 }
                 if let Ok(mut w) = written.lock() {
-                    w.insert(mark.and_utc().timestamp(), now);
+                    w.insert(mark.and_utc().timestamp(), (now, wall));
                 }
                 next += period;
                 std::thread::sleep(next.saturating_duration_since(Instant::now()));
@@ -114,11 +124,16 @@ async fn main() -> anyhow::Result<()> {
                     let Some(frame) = live.next_frame(Duration::from_secs(10)).await else {
                         break;
                     };
-                    let received = Instant::now();
+                    let (received, received_wall) = (Instant::now(), Utc::now());
                     let key = frame.time_mark.timestamp();
                     let sent = written.lock().ok().and_then(|w| w.get(&key).copied());
-                    if let Some(sent) = sent {
-                        latencies.push((received - sent).as_secs_f64() * 1000.0);
+                    if let Some((sent, sent_wall)) = sent {
+                        let ms = |d: TimeDelta| d.num_microseconds().unwrap_or(0) as f64 / 1000.0;
+                        latencies.push(Latency {
+                            total_ms: (received - sent).as_secs_f64() * 1000.0,
+                            serial_ms: ms(frame.received_at - sent_wall),
+                            fan_out_ms: ms(received_wall - frame.received_at),
+                        });
                     }
                 }
                 latencies
@@ -130,18 +145,36 @@ async fn main() -> anyhow::Result<()> {
         } else {
             None
         };
-        let mut all = Vec::new();
+        let mut all: Vec<Latency> = Vec::new();
         for t in tasks {
             all.extend(t.await?);
         }
-        all.sort_by(|a, b| a.total_cmp(b));
+        let figures = |pick: fn(&Latency) -> f64| {
+            let mut values: Vec<f64> = all.iter().map(pick).collect();
+            values.sort_by(|a, b| a.total_cmp(b));
+            (
+                percentile(&values, 0.5),
+                percentile(&values, 0.99),
+                values.last().copied().unwrap_or(f64::NAN),
+            )
+        };
+        let (p50, p99, max) = figures(|l| l.total_ms);
         println!(
-            "link_bench: {clients:>3} client(s): latency pty→WebSocket p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({} samples)",
-            percentile(&all, 0.5),
-            percentile(&all, 0.99),
-            all.last().copied().unwrap_or(f64::NAN),
+            "link_bench: {clients:>3} client(s): latency pty→WebSocket p50 {p50:.2} ms, p99 {p99:.2} ms, max {max:.2} ms ({} samples)",
             all.len()
         );
+        for (part, pick) in [
+            (
+                "pty→decoded",
+                (|l: &Latency| l.serial_ms) as fn(&Latency) -> f64,
+            ),
+            ("decoded→client", |l: &Latency| l.fan_out_ms),
+        ] {
+            let (p50, p99, max) = figures(pick);
+            println!(
+                "link_bench:     {part:<15} p50 {p50:.2} ms, p99 {p99:.2} ms, max {max:.2} ms"
+            );
+        }
         if let Some(rss) = rss {
             println!(
                 "link_bench: server RSS with {clients} clients: {:.1} MiB",
