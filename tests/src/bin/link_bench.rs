@@ -47,6 +47,9 @@ fn frame(mark: NaiveDateTime) -> [u8; 153] {
     .encode()
 }
 
+/// When each frame (by GPS mark, in seconds) was written: monotonic and wall clock.
+type WriteTimes = Arc<Mutex<HashMap<i64, (Instant, chrono::DateTime<Utc>)>>>;
+
 /// One frame's way: in total (monotonic clock) and split at the server's decode (wall clock).
 struct Latency {
     total_ms: f64,
@@ -79,7 +82,7 @@ async fn main() -> anyhow::Result<()> {
     let mut master = std::fs::File::from(pty.master);
 
     // The instrument: a frame every 100 ms, its write time kept by GPS mark.
-    let written: Arc<Mutex<HashMap<i64, (Instant, chrono::DateTime<Utc>)>>> = Arc::default();
+    let written: WriteTimes = Arc::default();
     let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let writer = {
         let written = written.clone();
