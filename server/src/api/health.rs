@@ -22,31 +22,17 @@ async fn health() -> Json<Health> {
 
 #[cfg(test)]
 mod tests {
-    use axum::body::Body;
-    use axum::http::{Request, StatusCode};
-    use http_body_util::BodyExt;
-    use tower::ServiceExt;
+    use axum::http::{Method, StatusCode};
 
-    use crate::{AppState, app};
+    use crate::AppState;
+    use crate::api::test_support::call;
 
     #[tokio::test]
     async fn health_reports_version_and_shared_value() {
-        let response = app(AppState::for_tests().await)
-            .oneshot(
-                Request::get("/api/health")
-                    .body(Body::empty())
-                    .expect("request"),
-            )
-            .await
-            .expect("response");
-        assert_eq!(response.status(), StatusCode::OK);
-        let body = response
-            .into_body()
-            .collect()
-            .await
-            .expect("body")
-            .to_bytes();
-        let json: serde_json::Value = serde_json::from_slice(&body).expect("json");
+        let state = AppState::for_tests().await;
+        let response = call(&state, Method::GET, "/api/health", None, None).await;
+        assert_eq!(response.status, StatusCode::OK);
+        let json = response.json;
         assert_eq!(json["status"], "ok");
         assert_eq!(json["server_version"], env!("CARGO_PKG_VERSION"));
         let k1 = json["k1_check_nt_per_code"].as_f64().expect("number");
@@ -55,24 +41,11 @@ mod tests {
 
     #[tokio::test]
     async fn unknown_api_path_is_a_json_404() {
-        let response = app(AppState::for_tests().await)
-            .oneshot(
-                Request::get("/api/nope")
-                    .body(Body::empty())
-                    .expect("request"),
-            )
-            .await
-            .expect("response");
-        assert_eq!(response.status(), StatusCode::NOT_FOUND);
-        let body = response
-            .into_body()
-            .collect()
-            .await
-            .expect("body")
-            .to_bytes();
-        let json: serde_json::Value = serde_json::from_slice(&body).expect("json");
+        let state = AppState::for_tests().await;
+        let response = call(&state, Method::GET, "/api/nope", None, None).await;
+        assert_eq!(response.status, StatusCode::NOT_FOUND);
         assert!(
-            json["error"]
+            response.json["error"]
                 .as_str()
                 .expect("message")
                 .contains("/api/nope")
