@@ -14,8 +14,10 @@ use taratura_shared::api::{LoginRequest, UserInfo};
 use super::json::ApiJson;
 use crate::AppState;
 use crate::auth::cookie::{clear_session_cookie, session_token, set_session_cookie};
+use crate::auth::throttle::Refusal;
 use crate::auth::{CurrentUser, SESSION_LIFETIME};
 use crate::error::ApiError;
+use crate::storage::validate::check_user_name;
 
 pub fn router() -> Router<Arc<AppState>> {
     Router::new()
@@ -29,25 +31,35 @@ async fn login(
     State(state): State<Arc<AppState>>,
     ApiJson(request): ApiJson<LoginRequest>,
 ) -> Result<Response, ApiError> {
+    // A name that cannot exist is told so, and takes no room in the throttle.
+    check_user_name(&request.name).map_err(|error| ApiError::BadRequest(error.to_string()))?;
     // A locked name is refused before its password is even hashed.
-    if let Err(wait) = state.login_throttle.check(&request.name, Instant::now()) {
-        let seconds = wait.as_secs() + 1;
-        tracing::warn!(name = %request.name, seconds, "login refused: name locked after failures");
-        return Err(ApiError::TooManyRequests {
-            message: format!(
-                "too many failed logins as '{}': try again in {seconds} s",
-                request.name
-            ),
-            retry_after_s: seconds,
-        });
-    }
+    let lock = match state.login_throttle.begin(&request.name, Instant::now()) {
+        Ok(lock) => lock,
+        Err(refusal) => {
+            let (wait, message) = match refusal {
+                Refusal::Locked(wait) => (
+                    wait,
+                    format!("too many failed logins as '{}'", request.name),
+                ),
+                Refusal::Saturated(wait) => {
+                    (wait, "too many failed logins on this server".to_string())
+                }
+            };
+            let seconds = wait.as_secs() + 1;
+            tracing::warn!(name = ?request.name, seconds, "login refused: locked after failures");
+            return Err(ApiError::TooManyRequests {
+                message: format!("{message}: try again in {seconds} s"),
+                retry_after_s: seconds,
+            });
+        }
+    };
     let Some(user) = state
         .storage
         .verify_password(&request.name, &request.password)
         .await?
     else {
-        let lock = state.login_throttle.failed(&request.name, Instant::now());
-        tracing::warn!(name = %request.name, locked_s = lock.map(|l| l.as_secs()), "login refused");
+        tracing::warn!(name = ?request.name, locked_s = lock.map(|l| l.as_secs()), "login refused");
         // Which of the two was wrong is not told.
         let message = match lock {
             Some(lock) => format!(
@@ -167,6 +179,22 @@ mod tests {
         assert_eq!(
             response.json["error"],
             format!("too many failed logins as 'anna': try again in {retry} s")
+        );
+        // Another spelling of the same account shares its lock.
+        assert_eq!(
+            attempt("ANNA", "anna-password").await.status,
+            StatusCode::TOO_MANY_REQUESTS
+        );
+        // A name that cannot exist is told so.
+        let response = attempt("anna admin", "x").await;
+        assert_eq!(response.status, StatusCode::BAD_REQUEST);
+        assert!(
+            response.json["error"]
+                .as_str()
+                .expect("message")
+                .contains("only letters, digits"),
+            "{}",
+            response.json
         );
         // Other accounts are not affected.
         assert_eq!(attempt("zoe", "zoe-password").await.status, StatusCode::OK);
