@@ -72,13 +72,31 @@ pub async fn write(
         })
         .await?;
 
-    let read_back = match instrument
+    let written = instrument
         .execute(DriverCommand::ReplaceCoefficients {
             expected,
             new: block,
         })
-        .await?
-    {
+        .await;
+    let read_back = match written {
+        Ok(reply) => reply,
+        Err(error) if error.wrote_nothing() => {
+            // Kept, the backup would claim a set the instrument may never have held.
+            if let Err(storage) = state.storage.delete_snapshot(backup_id).await {
+                tracing::error!(backup_id, error = %storage, "cannot remove an unused backup");
+            }
+            return Err(error.into());
+        }
+        Err(error) => {
+            let message = format!("{error}; the set held before is backup {backup_id}");
+            return Err(match CommandError::from(error) {
+                CommandError::NotConnected(_) => CommandError::NotConnected(message),
+                CommandError::Refused(_) => CommandError::Refused(message),
+                _ => CommandError::Instrument(message),
+            });
+        }
+    };
+    let read_back = match read_back {
         DriverReply::Coefficients(read_back) => read_back,
         other => {
             return Err(CommandError::Instrument(format!(
@@ -104,4 +122,73 @@ pub async fn write(
         changes,
         read_back: Coefficients::from_protocol_block(read_back),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use taratura_shared::coefficients::Coefficients;
+
+    use super::*;
+    use crate::instrument::tests::fake::{FakeConfig, connect};
+    use crate::storage::SqliteStorage;
+
+    async fn state_with(config: FakeConfig) -> (Arc<AppState>, InstrumentHandle) {
+        let storage = SqliteStorage::in_memory().await.expect("database");
+        let mut state = AppState::build(None, Arc::new(storage));
+        let (instrument, _received) = connect(config).await;
+        state.instrument = Some(instrument.clone());
+        (Arc::new(state), instrument)
+    }
+
+    // Real time: SQLite runs on its own threads, which paused time would race past.
+    #[tokio::test]
+    async fn a_write_refused_by_the_instrument_check_keeps_no_backup() {
+        let held = FakeConfig::default().coefficients;
+        // The set changes on the instrument after the server has read it.
+        let (state, instrument) = state_with(FakeConfig {
+            change_after_first_read: Some((12, 4.25)),
+            ..FakeConfig::default()
+        })
+        .await;
+        read_coefficients(&instrument).await.expect("first read");
+        let mut requested = Coefficients::from_protocol_block(held);
+        requested.k2x *= 1.0003;
+        let error = write(&state, &instrument, "anna", &requested, true)
+            .await
+            .expect_err("the instrument holds another set");
+        let message = error.to_string();
+        assert!(
+            message.contains("changed since they were checked"),
+            "{message}"
+        );
+        assert!(message.contains("nothing was written"), "{message}");
+        let id = instrument_id(&instrument.status());
+        assert_eq!(
+            state.storage.list_snapshots(&id, 10).await.expect("list"),
+            vec![],
+            "a backup of a set the instrument did not hold"
+        );
+
+        // Tried again, the write checks against the set now known, and keeps its backup.
+        let outcome = write(&state, &instrument, "anna", &requested, true)
+            .await
+            .expect("second try");
+        let CommandOutcome::CoefficientsWritten { backup_id, .. } = outcome else {
+            panic!("unexpected outcome {outcome:?}");
+        };
+        let backup = state
+            .storage
+            .get_snapshot(backup_id)
+            .await
+            .expect("get")
+            .expect("the backup");
+        let mut changed = held;
+        changed[12] = 4.25;
+        assert_eq!(
+            backup.coefficients,
+            Coefficients::from_protocol_block(changed)
+        );
+    }
 }

@@ -73,6 +73,21 @@ pub enum InstrumentError {
 }
 
 impl InstrumentError {
+    /// Whether the instrument's coefficients are certainly unchanged by the failed command:
+    /// it failed before "set coefficients 2" (0x35) was sent.
+    pub fn wrote_nothing(&self) -> bool {
+        match self {
+            InstrumentError::StepFailed { step, .. } => {
+                matches!(step, Step::StopAcquisition | Step::ReadBeforeWrite)
+            }
+            InstrumentError::NotConnected { .. }
+            | InstrumentError::NeedsRecording(_)
+            | InstrumentError::InvalidArgument { .. }
+            | InstrumentError::DriverStopped => true,
+            _ => false,
+        }
+    }
+
     /// The innermost error: what actually went wrong inside a [`Self::StepFailed`].
     pub fn root(&self) -> &InstrumentError {
         match self {
@@ -100,7 +115,9 @@ impl std::fmt::Display for Step {
         match self {
             Step::StopAcquisition => f.write_str("stopping acquisition (0x38)"),
             Step::Command(code) => write!(f, "{code}"),
-            Step::ReadBeforeWrite => f.write_str("reading the coefficients before writing (0x36)"),
+            Step::ReadBeforeWrite => {
+                f.write_str("checking that the instrument holds the backed-up set (0x36)")
+            }
             Step::ReadBack => f.write_str("reading the coefficients back (0x36)"),
         }
     }

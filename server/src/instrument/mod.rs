@@ -22,7 +22,7 @@ mod reply;
 mod session;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 use chrono::{DateTime, Utc};
 use taratura_shared::protocol::{DataFrame, DecoderStats, FRAME_LEN};

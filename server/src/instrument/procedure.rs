@@ -14,7 +14,7 @@ use super::error::{InstrumentError, Restart, Step};
 use super::reply::{reply_of, to_protocol};
 use super::session::{Event, Session};
 
-/// The coefficients whose bits differ, by `.def` name, as "K2x expected 9.487e-5 holds 9.5e-5".
+/// The coefficients whose bits differ, by `.def` name, as "K2x expected 0.00009487 holds 0.000095".
 fn changed_coefficients(
     expected: &[f32; COEFFICIENTS2_LEN],
     held: &[f32; COEFFICIENTS2_LEN],
@@ -24,7 +24,7 @@ fn changed_coefficients(
         .zip(held)
         .zip(CoefficientKey::ALL)
         .filter(|((e, h), _)| e.to_bits() != h.to_bits())
-        .map(|((e, h), key)| format!("{} expected {e:e} holds {h:e}", key.def_name()))
+        .map(|((e, h), key)| format!("{} expected {e} holds {h}", key.def_name()))
         .collect()
 }
 
@@ -178,6 +178,10 @@ where
         let first = to_protocol(&command, issued_at.elapsed())
             .map_err(|error| (Step::Command(command.code()), error))?;
         let step = Step::Command(first.code());
+        if matches!(first, Command::SetCoefficients2(_)) {
+            // From here the instrument may hold the new set, whatever happens next.
+            self.published.forget_coefficients();
+        }
         let answer = self.transact(first).await.map_err(|error| (step, error))?;
         let reply = reply_of(&first, answer).map_err(|error| (step, error))?;
         match (command, reply) {

@@ -166,6 +166,13 @@ impl Published {
             .send_modify(|s| s.coefficients = Some(coefficients));
     }
 
+    /// The instrument's set is no longer known (a write was sent but not read back): shown
+    /// as unknown rather than as the old set, and read afresh before the next write.
+    pub(crate) fn forget_coefficients(&self) {
+        self.status
+            .send_if_modified(|s| s.coefficients.take().is_some());
+    }
+
     pub(crate) fn set_recorder_status(&self, mode: AcquisitionMode, supply_v: f64) {
         self.status.send_modify(|s| {
             s.mode = Some(mode.byte());

@@ -68,6 +68,10 @@ pub trait Storage: Send + Sync + 'static {
     /// Non-finite coefficients are refused ([`StorageError::Coefficients`]).
     async fn save_snapshot(&self, snapshot: NewSnapshot) -> Result<i64, StorageError>;
     async fn get_snapshot(&self, id: i64) -> Result<Option<CoefficientSnapshot>, StorageError>;
+    /// Removes a snapshot; `false` if there was none with that id. For the backup of a write
+    /// that then wrote nothing (the instrument turned out to hold another set, or could not
+    /// be stopped): kept, it would claim a set the instrument never held.
+    async fn delete_snapshot(&self, id: i64) -> Result<bool, StorageError>;
     /// Up to `limit` snapshots of one instrument, newest first.
     async fn list_snapshots(
         &self,

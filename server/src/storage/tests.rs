@@ -353,6 +353,12 @@ async fn snapshots_keep_exact_coefficients_and_def_text(storage: &dyn Storage) {
             .is_none()
     );
 
+    // An unused backup goes; the others stay.
+    assert!(storage.delete_snapshot(first).await.expect("delete"));
+    assert!(!storage.delete_snapshot(first).await.expect("delete again"));
+    assert!(storage.get_snapshot(first).await.expect("get").is_none());
+    assert!(storage.get_snapshot(second).await.expect("get").is_some());
+
     let mut broken = seed;
     broken.k2x = f64::NAN;
     let err = storage
@@ -367,7 +373,7 @@ async fn snapshots_keep_exact_coefficients_and_def_text(storage: &dyn Storage) {
             .await
             .expect("list")
             .len(),
-        2
+        1
     );
 }
 

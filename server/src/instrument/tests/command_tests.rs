@@ -9,28 +9,13 @@ use taratura_shared::coefficients::Coefficients;
 use taratura_shared::protocol::{AcquisitionMode, Command, CommandCode, InstrumentTime};
 use tokio::sync::mpsc;
 
-use super::fake::{FakeConfig, Received, spawn_fake};
+use super::fake::{FakeConfig, Received, connect, spawn_fake};
 use super::support::{next_frame, wait_status};
 use crate::instrument::{
-    DriverCommand, DriverReply, InstrumentError, InstrumentHandle, Restart, SessionConfig, Step,
-    spawn_on_io,
+    DriverCommand, DriverReply, InstrumentError, Restart, SessionConfig, Step, spawn_on_io,
 };
 
 const WITHIN: Duration = Duration::from_secs(30);
-
-/// The driver on one end of a duplex, the fake on the other; waits for the first frame when
-/// the fake records.
-async fn connect(config: FakeConfig) -> (InstrumentHandle, mpsc::UnboundedReceiver<Received>) {
-    let (fake_end, driver_end) = tokio::io::duplex(8192);
-    let recording = config.recording;
-    let received = spawn_fake(fake_end, config);
-    let handle = spawn_on_io(driver_end, "fake", SessionConfig::default());
-    if recording {
-        let mut status = handle.status_changes();
-        wait_status(&mut status, WITHIN, "recording", |s| s.recording).await;
-    }
-    (handle, received)
-}
 
 /// Everything the fake received so far.
 fn drain(received: &mut mpsc::UnboundedReceiver<Received>) -> Vec<Received> {
@@ -245,10 +230,11 @@ async fn replace_writes_nothing_when_the_instrument_holds_another_set() {
     assert_eq!(
         error.root(),
         &InstrumentError::CoefficientsChanged {
-            detail: format!("Ax2 expected 7.75e0 holds {:e}", held[3]),
+            detail: "Ax2 expected 7.75 holds 4.5".to_string(),
         }
     );
     assert!(error.to_string().contains("nothing was written"), "{error}");
+    assert!(error.wrote_nothing());
     // Read, not written; acquisition running again; the driver now knows the held set.
     assert_eq!(
         commands(&drain(&mut received)),
@@ -262,6 +248,33 @@ async fn replace_writes_nothing_when_the_instrument_holds_another_set() {
         handle.status().coefficients,
         Some(Coefficients::from_protocol_block(held))
     );
+}
+
+#[tokio::test(start_paused = true)]
+async fn after_a_write_without_read_back_the_old_set_is_no_longer_shown() {
+    let held = FakeConfig::default().coefficients;
+    let (handle, _received) = connect(FakeConfig {
+        mute_after_write: vec![CommandCode::ReadCoefficients2],
+        ..FakeConfig::default()
+    })
+    .await;
+    let mut new_block = held;
+    new_block[12] *= 1.0004;
+    let error = handle
+        .execute(DriverCommand::ReplaceCoefficients {
+            expected: held,
+            new: new_block,
+        })
+        .await
+        .expect_err("the read-back is never answered");
+    let InstrumentError::StepFailed { step, .. } = &error else {
+        panic!("expected a failed step: {error}");
+    };
+    assert_eq!(*step, Step::ReadBack);
+    // The write went out: the instrument may hold the new set, so the old one (read just
+    // before) is not shown as its set any more, and the caller must keep its backup.
+    assert!(!error.wrote_nothing());
+    assert_eq!(handle.status().coefficients, None);
 }
 
 #[tokio::test(start_paused = true)]
@@ -323,6 +336,7 @@ async fn a_failed_read_back_is_reported_as_that_step() {
         panic!("expected a failed step: {error}");
     };
     assert_eq!((*step, restart), (Step::ReadBack, &Restart::Restarted));
+    assert!(!error.wrote_nothing());
     assert_eq!(
         error.root(),
         &InstrumentError::Timeout {

@@ -11,7 +11,8 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt, DuplexStream};
 use tokio::sync::mpsc;
 use tokio::time::MissedTickBehavior;
 
-use super::support::test_frame;
+use super::support::{test_frame, wait_status};
+use crate::instrument::{InstrumentHandle, SessionConfig, spawn_on_io};
 
 /// How the fake behaves.
 #[derive(Debug, Clone)]
@@ -22,6 +23,14 @@ pub struct FakeConfig {
     pub serial_number: u8,
     /// Commands it receives but never answers.
     pub mute: Vec<CommandCode>,
+    /// Commands it stops answering once it has stored a "set coefficients 2" (a link that
+    /// fails right after the write).
+    pub mute_after_write: Vec<CommandCode>,
+    /// Whether a "set coefficients 2" has been stored.
+    pub written: bool,
+    /// After answering the first "read coefficients 2", holds this value at this position
+    /// (someone changed it from the instrument's own menu).
+    pub change_after_first_read: Option<(usize, f32)>,
     /// Stores this value at this position instead of what "set coefficients 2" sent.
     pub alter_written: Option<(usize, f32)>,
     /// When the first frame is sent (while recording).
@@ -36,6 +45,9 @@ impl Default for FakeConfig {
             dac: [1200, -340, 25_000],
             serial_number: 42,
             mute: Vec::new(),
+            mute_after_write: Vec::new(),
+            change_after_first_read: None,
+            written: false,
             alter_written: None,
             first_frame_after: Duration::ZERO,
         }
@@ -49,6 +61,23 @@ pub struct Received {
     pub bytes: Vec<u8>,
     /// Whether the fake was recording when it arrived.
     pub while_recording: bool,
+}
+
+/// The driver on one end of a duplex, the fake on the other; waits for the first frame when
+/// the fake records.
+pub async fn connect(config: FakeConfig) -> (InstrumentHandle, mpsc::UnboundedReceiver<Received>) {
+    let (fake_end, driver_end) = tokio::io::duplex(8192);
+    let recording = config.recording;
+    let received = spawn_fake(fake_end, config);
+    let handle = spawn_on_io(driver_end, "fake", SessionConfig::default());
+    if recording {
+        let mut status = handle.status_changes();
+        wait_status(&mut status, Duration::from_secs(30), "recording", |s| {
+            s.recording
+        })
+        .await;
+    }
+    (handle, received)
 }
 
 /// Starts the fake on its end of a duplex; returns the stream of commands it decodes.
@@ -116,7 +145,10 @@ fn obey(config: &mut FakeConfig, command: Command) -> Option<Answer> {
         Precondition::Recording => config.recording,
         Precondition::Stopped => !config.recording,
     };
-    if !allowed || config.mute.contains(&code) {
+    if !allowed
+        || config.mute.contains(&code)
+        || (config.written && config.mute_after_write.contains(&code))
+    {
         return None;
     }
     match command {
@@ -132,12 +164,19 @@ fn obey(config: &mut FakeConfig, command: Command) -> Option<Answer> {
             config.recording = true;
             Some(Answer::Started)
         }
-        Command::ReadCoefficients2 => Some(Answer::Coefficients2(config.coefficients)),
+        Command::ReadCoefficients2 => {
+            let answer = Answer::Coefficients2(config.coefficients);
+            if let Some((index, value)) = config.change_after_first_read.take() {
+                config.coefficients[index] = value;
+            }
+            Some(answer)
+        }
         Command::SetCoefficients2(mut block) => {
             if let Some((index, value)) = config.alter_written {
                 block[index] = value;
             }
             config.coefficients = block;
+            config.written = true;
             Some(Answer::Coefficients2Set)
         }
         Command::ReadConfig => Some(Answer::Config {

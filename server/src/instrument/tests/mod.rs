@@ -3,7 +3,7 @@
 
 mod codec_tests;
 mod command_tests;
-mod fake;
+pub(crate) mod fake;
 mod link_tests;
 mod stream_tests;
-mod support;
+pub(crate) mod support;

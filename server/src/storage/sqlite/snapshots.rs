@@ -94,3 +94,11 @@ pub(super) async fn list(
     .map(SnapshotRow::into_snapshot)
     .collect()
 }
+
+pub(super) async fn delete(pool: &SqlitePool, id: i64) -> Result<bool, StorageError> {
+    let result = sqlx::query("DELETE FROM coefficient_snapshots WHERE id = ?")
+        .bind(id)
+        .execute(pool)
+        .await?;
+    Ok(result.rows_affected() > 0)
+}
