@@ -99,8 +99,9 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
     });
     tracing::info!(version = env!("CARGO_PKG_VERSION"), %local, "taratura listening");
     // Registered before the banner: a service manager's SIGTERM right after start must stop
-    // the server as cleanly as a Ctrl-C (the recording's last record complete, the database
-    // closed), not kill it.
+    // the server as cleanly as a Ctrl-C (new connections refused, requests in progress
+    // answered), not kill it. Recording needs no more: each record is written and flushed
+    // whole.
     let mut interrupt = signal(SignalKind::interrupt()).context("installing the Ctrl-C handler")?;
     let mut terminate =
         signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;

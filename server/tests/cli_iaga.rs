@@ -224,12 +224,23 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
     let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
     let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
     let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    assert!((number(h, "scale_ratio") - sxy / sxx).abs() < 1e-12, "{h}");
+    let slope = sxy / sxx;
+    assert!((number(h, "scale_ratio") - slope).abs() < 1e-12, "{h}");
+    // and its standard error, √(Σ residual² / (n − 2) / Sxx).
+    let ssr: f64 = x
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| (b - my - slope * (a - mx)).powi(2))
+        .sum();
+    let std_error = (ssr / (n - 2.0) / sxx).sqrt();
+    assert!(
+        (number(h, "scale_ratio_std_error") - std_error).abs() < 1e-6 * std_error,
+        "{h} vs {std_error}"
+    );
     // H spans only 62 nT that day and the candidate was rounded to 0.01 nT: rounding a pure
     // scaling errs in step with the level, so the recovered 500 ppm is off by tens of ppm —
     // a real limit of a quiet-day comparison, which the plots beside these numbers show.
     assert!((number(h, "scale_error_ppm") - 500.0).abs() < 100.0, "{h}");
-    assert!(number(h, "scale_ratio_std_error") > 0.0, "{h}");
     // The mean difference is the offset plus 500 ppm of the ~20 900 nT level.
     assert!(
         (number(h, "mean_difference") - (10.0 + 0.0005 * 20_873.0)).abs() < 0.1,
@@ -265,7 +276,10 @@ fn compare_names_what_is_wrong() {
     // Two different days share no minute.
     let message = run(&["iaga", "compare", p4, p5]);
     assert!(
-        message.contains("H: 0 sample(s) at common times with values in both series"),
+        message.contains(
+            "the two files do not overlap in time: the reference covers 2014-11-04 00:00:00 – \
+             2014-11-04 23:59:00 UT, the candidate 2014-11-05 00:00:00 – 2014-11-05 23:59:00 UT"
+        ),
         "{message}"
     );
     let message = run(&["iaga", "compare", p4, p4, "--pair", "H=X"]);

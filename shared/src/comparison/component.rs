@@ -31,8 +31,9 @@ pub struct ComponentComparison {
     pub offset: f64,
     /// Root mean square of the residuals about the line.
     pub fit_rms: f64,
-    /// Pearson correlation of the two series (1 when the traces overlay up to scale).
-    pub correlation: f64,
+    /// Pearson correlation of the two series (1 when the traces overlay up to scale); `None`
+    /// when the candidate does not vary.
+    pub correlation: Option<f64>,
 }
 
 impl ComponentComparison {
@@ -86,7 +87,7 @@ pub fn compare_pairs(
         syy += dy * dy;
         sxy += dx * dy;
     }
-    if sxx == 0.0 {
+    if is_flat(reference, sxx) {
         return Err(ComparisonError::ConstantReference {
             element: element.to_string(),
             pairs: n,
@@ -105,10 +106,11 @@ pub fn compare_pairs(
         let residual = dy - scale_ratio * dx;
         residual_squares += residual * residual;
     }
-    let correlation = if syy == 0.0 {
-        0.0
+    // A flat candidate has no correlation to speak of (not 0, which would read as "unrelated").
+    let correlation = if is_flat(candidate, syy) {
+        None
     } else {
-        sxy / (sxx.sqrt() * syy.sqrt())
+        Some(sxy / (sxx.sqrt() * syy.sqrt()))
     };
     Ok(ComponentComparison {
         pairs: n,
@@ -120,6 +122,21 @@ pub fn compare_pairs(
         fit_rms: (residual_squares / count).sqrt(),
         correlation,
     })
+}
+
+/// Whether `values` (with centred sum of squares `ss`) do not vary: all equal, or a spread
+/// no larger than the rounding of their mean — 1440 copies of 20873.1 leave `ss` ≈ 4e-16, not
+/// 0, and a ratio fitted to that is noise.
+fn is_flat(values: &[f64], ss: f64) -> bool {
+    let Some(&first) = values.first() else {
+        return true;
+    };
+    if values.iter().all(|&v| v == first) {
+        return true;
+    }
+    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let rounding = 4.0 * f64::EPSILON * largest;
+    ss <= values.len() as f64 * rounding * rounding
 }
 
 #[cfg(test)]
@@ -151,7 +168,7 @@ mod tests {
         assert!((c.offset + 12.5).abs() < 1e-6, "{}", c.offset);
         assert!((c.scale_error_ppm() - 350.0).abs() < 1e-6);
         assert!(c.fit_rms < 1e-9);
-        assert!((c.correlation - 1.0).abs() < 1e-12);
+        assert!((c.correlation.expect("varies") - 1.0).abs() < 1e-12);
         // The mean difference is the offset plus the scale error times the mean level.
         let mean: f64 = reference.iter().sum::<f64>() / 1440.0;
         assert!((c.mean_difference - (0.000_35 * mean - 12.5)).abs() < 1e-9);
@@ -203,6 +220,16 @@ mod tests {
             compare_pairs("Z", &[1.0, 2.0, 3.0], &[1.0, f64::NAN, 3.0]).map_err(|e| e.to_string()),
             Err("Z: value 1 of the candidate is not a finite number (NaN)".to_string())
         );
+        // Flat but not exactly so after rounding: still refused, not a ratio of noise.
+        let flat = vec![20_873.1; 1440];
+        let ramp: Vec<f64> = (0..1440).map(|i| 20_000.0 + i as f64).collect();
+        assert!(matches!(
+            compare_pairs("H", &flat, &ramp),
+            Err(ComparisonError::ConstantReference { pairs: 1440, .. })
+        ));
+        let c = compare_pairs("H", &ramp, &flat).expect("a flat candidate still compares");
+        assert_eq!(c.correlation, None);
+        assert!(c.scale_ratio.abs() < 1e-12, "{}", c.scale_ratio);
         assert!(matches!(
             compare_pairs("Z", &[1.0, 2.0, 3.0], &[1.0, 3.0]),
             Err(ComparisonError::LengthMismatch { .. })

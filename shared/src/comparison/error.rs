@@ -47,4 +47,26 @@ pub enum ComparisonError {
     },
     #[error("no element pairs to compare")]
     NoPairs,
+    #[error("no element could be compared: {reasons}")]
+    NothingComparable { reasons: String },
+    #[error("the {series} file has no data records")]
+    NoRecords { series: &'static str },
+    #[error(
+        "the {series} file's records are not in time order: record {record} ({time}) does not \
+         follow {previous}"
+    )]
+    NotInTimeOrder {
+        series: &'static str,
+        record: usize,
+        time: String,
+        previous: String,
+    },
+    #[error(
+        "the two files do not overlap in time: the reference covers {reference}, the candidate \
+         {candidate}"
+    )]
+    NoOverlap {
+        reference: String,
+        candidate: String,
+    },
 }

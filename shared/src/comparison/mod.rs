@@ -21,4 +21,4 @@ pub mod report;
 pub use align::{TimedValue, pair_by_time};
 pub use component::{ComponentComparison, compare_pairs};
 pub use error::ComparisonError;
-pub use report::{ComparisonReport, ElementComparison, ElementPair, compare_iaga};
+pub use report::{ComparisonReport, ElementComparison, ElementPair, SkippedElement, compare_iaga};

@@ -44,30 +44,57 @@ pub struct ElementComparison {
     pub stats: ComponentComparison,
 }
 
+/// An element shared by both files that could not be compared, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkippedElement {
+    pub element: String,
+    pub reason: String,
+}
+
 /// The comparison of a candidate file with a reference file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComparisonReport {
     pub reference_station: Option<String>,
     pub candidate_station: Option<String>,
-    /// The interval both files cover (UT); `None` when they do not overlap.
+    /// The interval both files cover (UT).
     pub start: Option<DateTime<Utc>>,
     pub end: Option<DateTime<Utc>>,
     pub elements: Vec<ElementComparison>,
+    /// Shared elements left out (only when the pairs were not named): e.g. an F column that is
+    /// all 99999 in one file.
+    #[serde(default)]
+    pub skipped: Vec<SkippedElement>,
 }
 
 /// Compares `candidate` with `reference` for each pair, or — with no pairs given — for every
 /// element code the two files share, in the reference's column order.
+///
+/// Named pairs must all compare; found ones that cannot (too few values, a flat reference)
+/// are listed in [`ComparisonReport::skipped`], and only when none compares is it an error.
+/// Each file must be in time order, and the two must overlap in time.
 pub fn compare_iaga(
     reference: &IagaFile,
     candidate: &IagaFile,
     pairs: &[ElementPair],
 ) -> Result<ComparisonReport, ComparisonError> {
-    let pairs = if pairs.is_empty() {
-        common_elements(reference, candidate)?
-    } else {
+    let reference_span = span(reference, "reference")?;
+    let candidate_span = span(candidate, "candidate")?;
+    let start = reference_span.0.max(candidate_span.0);
+    let end = reference_span.1.min(candidate_span.1);
+    if start > end {
+        return Err(ComparisonError::NoOverlap {
+            reference: describe_span(reference_span),
+            candidate: describe_span(candidate_span),
+        });
+    }
+    let named = !pairs.is_empty();
+    let pairs = if named {
         pairs.to_vec()
+    } else {
+        common_elements(reference, candidate)?
     };
     let mut elements = Vec::with_capacity(pairs.len());
+    let mut skipped = Vec::new();
     for pair in &pairs {
         let column_r = column(reference, "reference", &pair.reference)?;
         let column_c = column(candidate, "candidate", &pair.candidate)?;
@@ -77,22 +104,39 @@ pub fn compare_iaga(
         } else {
             format!("{}={}", pair.reference, pair.candidate)
         };
-        elements.push(ElementComparison {
-            reference_element: reference.header.elements[column_r].clone(),
-            candidate_element: candidate.header.elements[column_c].clone(),
-            stats: compare_pairs(&name, &x, &y)?,
-        });
+        match compare_pairs(&name, &x, &y) {
+            Ok(stats) => elements.push(ElementComparison {
+                reference_element: reference.header.elements[column_r].clone(),
+                candidate_element: candidate.header.elements[column_c].clone(),
+                stats,
+            }),
+            Err(error) if !named => skipped.push(SkippedElement {
+                element: name,
+                reason: error.to_string(),
+            }),
+            Err(error) => return Err(error),
+        }
     }
     if elements.is_empty() {
-        return Err(ComparisonError::NoPairs);
+        return Err(if skipped.is_empty() {
+            ComparisonError::NoPairs
+        } else {
+            ComparisonError::NothingComparable {
+                reasons: skipped
+                    .iter()
+                    .map(|s| s.reason.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            }
+        });
     }
-    let (start, end) = overlap(reference, candidate);
     Ok(ComparisonReport {
         reference_station: reference.header.station().map(str::to_string),
         candidate_station: candidate.header.station().map(str::to_string),
-        start,
-        end,
+        start: Some(start.and_utc()),
+        end: Some(end.and_utc()),
         elements,
+        skipped,
     })
 }
 
@@ -148,19 +192,30 @@ fn series(file: &IagaFile, column: usize) -> Vec<TimedValue<NaiveDateTime>> {
         .collect()
 }
 
-fn span(file: &IagaFile) -> Option<(NaiveDateTime, NaiveDateTime)> {
-    let first = file.records.iter().map(|r| r.time).min()?;
-    let last = file.records.iter().map(|r| r.time).max()?;
-    Some((first, last))
+/// First and last record time, checking the records are in time order (a merge of two files
+/// or a clock step would otherwise pair the wrong samples without a word).
+fn span(
+    file: &IagaFile,
+    series: &'static str,
+) -> Result<(NaiveDateTime, NaiveDateTime), ComparisonError> {
+    let (Some(first), Some(last)) = (file.records.first(), file.records.last()) else {
+        return Err(ComparisonError::NoRecords { series });
+    };
+    for (i, pair) in file.records.windows(2).enumerate() {
+        if pair[1].time <= pair[0].time {
+            return Err(ComparisonError::NotInTimeOrder {
+                series,
+                record: i + 2,
+                time: pair[1].time.to_string(),
+                previous: pair[0].time.to_string(),
+            });
+        }
+    }
+    Ok((first.time, last.time))
 }
 
-fn overlap(a: &IagaFile, b: &IagaFile) -> (Option<DateTime<Utc>>, Option<DateTime<Utc>>) {
-    match (span(a), span(b)) {
-        (Some((a0, a1)), Some((b0, b1))) if a0.max(b0) <= a1.min(b1) => {
-            (Some(a0.max(b0).and_utc()), Some(a1.min(b1).and_utc()))
-        }
-        _ => (None, None),
-    }
+fn describe_span((first, last): (NaiveDateTime, NaiveDateTime)) -> String {
+    format!("{first} – {last} UT")
 }
 
 #[cfg(test)]
@@ -246,7 +301,13 @@ mod tests {
         );
         let y = &report.elements[1].stats;
         assert!((y.mean_difference - 3.0).abs() < 0.01);
-        assert!((y.scale_ratio - 1.0).abs() < 1e-3);
+        assert!(
+            (y.scale_ratio - 1.0).abs() < 3.0 * y.scale_ratio_std_error,
+            "{} ± {}",
+            y.scale_ratio,
+            y.scale_ratio_std_error
+        );
+        assert!(report.skipped.is_empty());
         let z = &report.elements[2].stats;
         assert!((z.mean_difference + 2.0).abs() < 0.01);
         assert_eq!(report.reference_station.as_deref(), Some("TST"));
@@ -294,9 +355,99 @@ mod tests {
         assert_eq!(
             err,
             Err(
-                "H: 0 sample(s) at common times with values in both series; at least 3 needed"
+                "the two files do not overlap in time: the reference covers 2015-03-25 00:00:00 \
+                 – 2015-03-25 09:59:00 UT, the candidate 2015-03-31 22:40:00 – 2015-04-01 \
+                 08:39:00 UT"
                     .to_string()
             )
+        );
+        // Overlapping but at other instants (a seconds file against a minutes file shifted by
+        // 30 s): nothing pairs, and the message says so per element.
+        let mut shifted = reference.clone();
+        for record in &mut shifted.records {
+            record.time += chrono::Duration::seconds(30);
+        }
+        let err = compare_iaga(&reference, &shifted, &[]).map_err(|e| e.to_string());
+        assert_eq!(
+            err,
+            Err(
+                "no element could be compared: H: 0 sample(s) at common times with values in \
+                 both series; at least 3 needed; D: 0 sample(s) at common times with values in \
+                 both series; at least 3 needed; Z: 0 sample(s) at common times with values in \
+                 both series; at least 3 needed; F: 0 sample(s) at common times with values in \
+                 both series; at least 3 needed"
+                    .to_string()
+            )
+        );
+    }
+
+    #[test]
+    fn an_element_missing_throughout_is_skipped_unless_named() {
+        let reference = file(["X", "Y", "Z", "F"], 0, |m| {
+            [22_000.0 + wave(m), 150.0 - wave(m), 41_000.0, 99_999.0]
+        });
+        let candidate = file(["X", "Y", "Z", "F"], 0, |m| {
+            [
+                22_001.0 + wave(m),
+                150.0 - wave(m),
+                41_000.0 + wave(m),
+                47_000.0 + wave(m),
+            ]
+        });
+        let report = compare_iaga(&reference, &candidate, &[]).expect("report");
+        let codes: Vec<_> = report
+            .elements
+            .iter()
+            .map(|e| e.reference_element.as_str())
+            .collect();
+        assert_eq!(codes, ["X", "Y"]);
+        assert_eq!(
+            report.skipped,
+            vec![
+                SkippedElement {
+                    element: "Z".into(),
+                    reason: "Z: the reference does not vary over the common interval (all 600 \
+                             values equal), so no scale ratio can be fitted"
+                        .into(),
+                },
+                SkippedElement {
+                    element: "F".into(),
+                    reason: "F: 0 sample(s) at common times with values in both series; at \
+                             least 3 needed"
+                        .into(),
+                },
+            ]
+        );
+        let named = compare_iaga(&reference, &candidate, &["F".parse().expect("pair")]);
+        assert!(
+            matches!(named, Err(ComparisonError::TooFewPairs { pairs: 0, .. })),
+            "{named:?}"
+        );
+    }
+
+    #[test]
+    fn records_out_of_time_order_are_refused_with_their_position() {
+        let reference = file(["H", "D", "Z", "F"], 0, |m| [wave(m); 4]);
+        let mut candidate = reference.clone();
+        candidate.records.swap(41, 42);
+        let err = compare_iaga(&reference, &candidate, &[]).map_err(|e| e.to_string());
+        assert_eq!(
+            err,
+            Err(
+                "the candidate file's records are not in time order: record 43 (2015-03-25 \
+                 00:41:00) does not follow 2015-03-25 00:42:00"
+                    .to_string()
+            )
+        );
+        let empty = IagaFile {
+            header: reference.header.clone(),
+            records: vec![],
+        };
+        assert_eq!(
+            compare_iaga(&empty, &reference, &[]),
+            Err(ComparisonError::NoRecords {
+                series: "reference"
+            })
         );
     }
 }

@@ -854,6 +854,7 @@ fn comparison_is_recorded_or_skipped() {
             candidate_station: Some("AQU".into()),
             start: Some(time(0)),
             end: Some(time(86_340)),
+            skipped: vec![],
             elements: vec![crate::comparison::ElementComparison {
                 reference_element: "X".into(),
                 candidate_element: "X".into(),
