@@ -13,7 +13,7 @@ use crate::auth::{CurrentUser, Operator, ensure_first_operator, first_operator_n
 use crate::cli::serve::ServeArgs;
 use crate::instrument::{DriverCommand, InstrumentHandle, SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
-use crate::reference::{ReferenceSerialConfig, spawn_reference_serial};
+use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_serial};
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::{DATABASE_FILE, SqliteStorage, Storage};
 use crate::{AppState, app, bridge};
@@ -43,6 +43,13 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         println!("simulated lemi025 on {lemi}");
         println!("simulated gsm90 on {gsm}");
         router_extra = Some(control_router(sim.control()));
+        // The simulated instruments live on the simulation's clock, which at a rate above 1
+        // runs ahead of the wall clock: judge their readings' "future" by it.
+        let clock = sim.clock();
+        state.reference = Arc::new(
+            ReferenceStore::default()
+                .with_clock(Arc::new(move || simulator::clock::utc_of(clock.now_s()))),
+        );
         _simulator = Some(sim);
         (Some(lemi), Some(gsm))
     } else {

@@ -95,7 +95,10 @@ impl AppState {
         }
     }
 
-    /// State on a fresh in-memory database, no UI folder (tests).
+    /// State on a fresh in-memory database, no UI folder (tests). Its reference store's clock
+    /// stands still at 2026-12-13 00:00 UT, the end of the day the API tests' readings are
+    /// dated, so they
+    /// never become "in the future" or "too old" as the calendar moves on.
     ///
     /// # Panics
     /// If SQLite cannot open an in-memory database.
@@ -103,7 +106,11 @@ impl AppState {
         let storage = SqliteStorage::in_memory()
             .await
             .expect("an in-memory SQLite database");
-        Self::new(None, Arc::new(storage))
+        let mut state = Self::build(None, Arc::new(storage));
+        let midnight = chrono::DateTime::from_timestamp(1_797_120_000, 0).unwrap_or_default();
+        state.reference =
+            Arc::new(ReferenceStore::default().with_clock(Arc::new(move || midnight)));
+        Arc::new(state)
     }
 }
 

@@ -192,6 +192,20 @@ async fn large_changes_implausible_values_and_bad_requests_are_refused_and_audit
             .iter()
             .any(|e| e["command"] == "set_dac" && e["ok"] == false)
     );
+    // The body that was not JSON is there too, with the parser's reason.
+    let invalid = entries
+        .iter()
+        .find(|e| e["command"] == "invalid request")
+        .expect("the malformed request is audited");
+    assert_eq!(invalid["ok"], false);
+    assert_eq!(invalid["user"], "admin");
+    assert!(
+        invalid["outcome"]
+            .as_str()
+            .expect("outcome")
+            .contains("invalid request body"),
+        "{invalid}"
+    );
 }
 
 #[tokio::test]

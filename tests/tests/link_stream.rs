@@ -190,17 +190,25 @@ async fn observers_get_403_and_foreign_origins_are_refused() {
             .is_ok()
     );
 
-    // The refused commands are in the audit trail? No: a 403 is decided before the command
-    // handler; what the operator does is.
+    // The refused commands are in the audit trail: who tried what, and why it was not done.
     let (code, audit) = admin.get("/api/audit").await;
     assert_eq!(code, 200);
-    assert!(
-        audit
-            .as_array()
-            .expect("list")
-            .iter()
-            .all(|e| e["user"] != "olga")
-    );
+    let mut tried: Vec<&str> = audit
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter(|e| e["user"] == "olga")
+        .map(|e| {
+            assert_eq!(e["ok"], false, "{e}");
+            assert_eq!(
+                e["outcome"], "observers cannot change the instrument",
+                "{e}"
+            );
+            e["command"].as_str().expect("command")
+        })
+        .collect();
+    tried.sort_unstable();
+    assert_eq!(tried, ["read_coefficients", "set_dac", "start_acquisition"]);
 }
 
 #[tokio::test]

@@ -46,29 +46,45 @@ async fn take(
     body: Option<ApiJson<TakeControl>>,
 ) -> Result<Json<ControlStatus>, ApiError> {
     let force = body.is_some_and(|ApiJson(request)| request.force);
-    let taken = state
-        .control
-        .take(operator.name(), force)
-        .map_err(|err| ApiError::Conflict(err.to_string()))?;
-    match taken {
-        Taken::From { from } => {
-            tracing::warn!(user = operator.name(), from = %from, "instrument control taken by force");
-            state
-                .storage
-                .append_audit(NewAuditEntry {
-                    time: Utc::now(),
-                    user: operator.name().to_string(),
-                    command: FORCE_TAKE_AUDIT_COMMAND.into(),
-                    arguments: json!({ "from": from }),
-                    outcome: "ok".into(),
-                    ok: true,
-                })
-                .await?;
+    // In a task of its own: a request dropped half-way must not leave control moved and the
+    // move unaudited.
+    let task = tokio::spawn(async move {
+        let taken = state
+            .control
+            .take(operator.name(), force)
+            .map_err(|err| ApiError::Conflict(err.to_string()))?;
+        match taken {
+            Taken::From { from } => {
+                tracing::warn!(user = operator.name(), from = %from, "instrument control taken by force");
+                let audited = state
+                    .storage
+                    .append_audit(NewAuditEntry {
+                        time: Utc::now(),
+                        user: operator.name().to_string(),
+                        command: FORCE_TAKE_AUDIT_COMMAND.into(),
+                        arguments: json!({ "from": from }),
+                        outcome: "ok".into(),
+                        ok: true,
+                    })
+                    .await;
+                if let Err(error) = audited {
+                    // Not audited, not done: control goes back to its holder.
+                    let _ = state.control.take(&from, true);
+                    state.publish_controller();
+                    return Err(error.into());
+                }
+            }
+            Taken::Free => tracing::info!(user = operator.name(), "instrument control taken"),
+            Taken::AlreadyHeld => {}
         }
-        Taken::Free => tracing::info!(user = operator.name(), "instrument control taken"),
-        Taken::AlreadyHeld => {}
+        Ok(current(&state))
+    });
+    match task.await {
+        Ok(result) => result,
+        Err(join) => Err(ApiError::Internal(anyhow::anyhow!(
+            "the control task failed: {join}"
+        ))),
     }
-    Ok(current(&state))
 }
 
 /// Releases control; 409 unless the caller holds it.

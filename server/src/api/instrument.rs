@@ -9,12 +9,13 @@
 
 use std::sync::Arc;
 
+use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use chrono::Utc;
 use serde::Deserialize;
-use taratura_shared::api::{AuditEntry, CommandOutcome, CommandRequest, InstrumentStatus};
+use taratura_shared::api::{AuditEntry, CommandOutcome, CommandRequest, InstrumentStatus, Role};
 
 use super::json::ApiJson;
 use crate::AppState;
@@ -42,34 +43,81 @@ async fn status(
 
 async fn command(
     State(state): State<Arc<AppState>>,
-    operator: Operator,
-    ApiJson(request): ApiJson<CommandRequest>,
+    CurrentUser(user): CurrentUser,
+    body: Result<ApiJson<CommandRequest>, ApiError>,
 ) -> Result<Json<CommandOutcome>, ApiError> {
-    let arguments = serde_json::to_value(&request).unwrap_or_default();
-    let name = request.command.name();
-    let result = match require_control(&state, &operator) {
-        Ok(()) => run_command(&state, operator.name(), &request.command)
-            .await
-            .map_err(ApiError::from),
-        Err(refused) => Err(refused),
+    let issued = Utc::now();
+    let refused = match (&user.role, &body) {
+        (Role::Observer, _) => Some((
+            ApiError::Forbidden("observers cannot change the instrument".into()),
+            body.as_ref().ok().map(|ApiJson(request)| request.clone()),
+        )),
+        (Role::Operator, Err(error)) => Some((ApiError::BadRequest(error.to_string()), None)),
+        (Role::Operator, Ok(_)) => None,
     };
-    let outcome = match &result {
-        Ok(_) => "ok".to_string(),
-        Err(err) => err.to_string(),
+    if let Some((error, request)) = refused {
+        // Refusals are audited too: who tried what, and why it was not done.
+        let (command, arguments) = match &request {
+            Some(request) => (
+                request.command.name().to_string(),
+                serde_json::to_value(request).unwrap_or_default(),
+            ),
+            None => ("invalid request".to_string(), serde_json::Value::Null),
+        };
+        tracing::info!(user = %user.name, %command, %error, "instrument command refused");
+        state
+            .storage
+            .append_audit(NewAuditEntry {
+                time: issued,
+                user: user.name.clone(),
+                command,
+                arguments,
+                outcome: error.to_string(),
+                ok: false,
+            })
+            .await?;
+        return Err(error);
+    }
+    let Ok(ApiJson(request)) = body else {
+        return Err(ApiError::BadRequest("invalid request body".into()));
     };
-    tracing::info!(user = operator.name(), command = name, %outcome, "instrument command");
-    state
-        .storage
-        .append_audit(NewAuditEntry {
-            time: Utc::now(),
-            user: operator.name().to_string(),
-            command: name.to_string(),
-            arguments,
-            outcome,
-            ok: result.is_ok(),
-        })
-        .await?;
-    result.map(Json)
+    let operator = Operator(user);
+    // The command and its audit entry run in a task of their own: a browser that goes away
+    // mid-command drops this handler, but the instrument may already be acting on it, and
+    // the audit must say so.
+    let task = tokio::spawn(async move {
+        let arguments = serde_json::to_value(&request).unwrap_or_default();
+        let name = request.command.name();
+        let result = match require_control(&state, &operator) {
+            Ok(()) => run_command(&state, operator.name(), &request.command)
+                .await
+                .map_err(ApiError::from),
+            Err(refused) => Err(refused),
+        };
+        let outcome = match &result {
+            Ok(_) => "ok".to_string(),
+            Err(err) => err.to_string(),
+        };
+        tracing::info!(user = operator.name(), command = name, %outcome, "instrument command");
+        state
+            .storage
+            .append_audit(NewAuditEntry {
+                time: issued,
+                user: operator.name().to_string(),
+                command: name.to_string(),
+                arguments,
+                outcome,
+                ok: result.is_ok(),
+            })
+            .await?;
+        result
+    });
+    match task.await {
+        Ok(result) => result.map(Json),
+        Err(join) => Err(ApiError::Internal(anyhow::anyhow!(
+            "the command task failed: {join}"
+        ))),
+    }
 }
 
 impl From<CommandError> for ApiError {
@@ -92,8 +140,9 @@ struct AuditQuery {
 async fn audit(
     State(state): State<Arc<AppState>>,
     _user: CurrentUser,
-    Query(query): Query<AuditQuery>,
+    query: Result<Query<AuditQuery>, QueryRejection>,
 ) -> Result<Json<Vec<AuditEntry>>, ApiError> {
+    let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;
     let limit = query.limit.unwrap_or(100).min(1000);
     Ok(Json(state.storage.list_audit(limit, query.before).await?))
 }
@@ -107,8 +156,9 @@ struct SnapshotQuery {
 async fn snapshots(
     State(state): State<Arc<AppState>>,
     _user: CurrentUser,
-    Query(query): Query<SnapshotQuery>,
+    query: Result<Query<SnapshotQuery>, QueryRejection>,
 ) -> Result<Json<Vec<serde_json::Value>>, ApiError> {
+    let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;
     let instrument = match query.instrument {
         Some(id) => id,
         None => crate::commands::instrument_id(&state.instrument()?.status()),
@@ -141,4 +191,48 @@ fn snapshot_json(s: &CoefficientSnapshot) -> serde_json::Value {
         "coefficients": s.coefficients,
         "def_text": s.def_text,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use axum::http::{Method, StatusCode};
+
+    use crate::api::test_support::{call, login, state_with_users};
+
+    #[tokio::test]
+    async fn a_bad_query_is_a_json_400_naming_the_parameter() {
+        let state = state_with_users().await;
+        let cookie = login(&state, "zoe", "zoe-password").await;
+        for path in [
+            "/api/audit?limit=abc",
+            "/api/coefficients/snapshots?limit=-1",
+        ] {
+            let response = call(&state, Method::GET, path, Some(&cookie), None).await;
+            assert_eq!(response.status, StatusCode::BAD_REQUEST, "{path}");
+            let message = response.json["error"].as_str().expect("a JSON error");
+            assert!(message.contains("limit"), "{path}: {message}");
+        }
+    }
+
+    #[tokio::test]
+    async fn an_observer_attempt_is_refused_and_audited() {
+        let state = state_with_users().await;
+        let cookie = login(&state, "zoe", "zoe-password").await;
+        let body = r#"{"command": "set_dac", "axis": "x", "code": 0}"#;
+        let response = call(
+            &state,
+            Method::POST,
+            "/api/instrument/commands",
+            Some(&cookie),
+            Some(body),
+        )
+        .await;
+        assert_eq!(response.status, StatusCode::FORBIDDEN);
+        let audit = state.storage.list_audit(10, None).await.expect("audit");
+        assert_eq!(audit.len(), 1);
+        assert_eq!(audit[0].user, "zoe");
+        assert_eq!(audit[0].command, "set_dac");
+        assert!(!audit[0].ok);
+        assert_eq!(audit[0].arguments["code"], 0);
+    }
 }

@@ -15,10 +15,11 @@ use taratura_shared::api::ReferenceReading;
 use taratura_shared::math::MathError;
 
 use crate::AppState;
-use crate::auth::Operator;
+use crate::auth::{CurrentUser, Operator, require_control};
 use crate::error::ApiError;
 use crate::reference::manual::parse_iso_time;
 use crate::reference::{manual_reading, readings_from_iaga};
+use crate::storage::NewAuditEntry;
 
 /// Largest IAGA-2002 upload: a one-second day file is about 6 MB.
 pub const IAGA_BODY_LIMIT: usize = 32 * 1024 * 1024;
@@ -59,10 +60,17 @@ pub struct IagaUploadSummary {
 /// `POST /api/reference/iaga`, body = the file text.
 async fn upload_iaga(
     State(state): State<Arc<AppState>>,
-    Operator(user): Operator,
+    operator: Operator,
     body: Bytes,
 ) -> Result<Json<IagaUploadSummary>, ApiError> {
-    let file = readings_from_iaga(&body).map_err(|err| ApiError::BadRequest(err.to_string()))?;
+    // The reference feeds the windows of the calibration in progress: its holder's to change.
+    require_control(&state, &operator)?;
+    let user = &operator.0;
+    // A day of one-second data is tens of megabytes of text: parse it off the async workers.
+    let file = tokio::task::spawn_blocking(move || readings_from_iaga(&body))
+        .await
+        .map_err(|join| ApiError::Internal(anyhow::anyhow!("parsing the upload failed: {join}")))?
+        .map_err(|err| ApiError::BadRequest(err.to_string()))?;
     tracing::info!(user = %user.name, readings = file.readings.len(), "reference IAGA-2002 upload");
     // The reader gives records in file order; a file need not be sorted.
     let first = file.readings.iter().map(|r| r.time).min();
@@ -71,16 +79,38 @@ async fn upload_iaga(
         return Err(ApiError::BadRequest("the file holds no F value".into()));
     };
     let readings = file.readings.len();
-    let added = state.reference.extend(file.readings);
+    let added = state
+        .reference
+        .extend(file.readings)
+        .map_err(|refused| ApiError::BadRequest(format!("nothing was stored: {refused}")))?;
+    if added == 0 {
+        let kept = match state.reference.oldest() {
+            Some(oldest) => format!("readings are kept from {oldest}"),
+            None => "no reading is kept".to_string(),
+        };
+        return Err(ApiError::BadRequest(format!(
+            "every F value of the file ({first} – {last}) is older than the {} h kept ({kept}); \
+             nothing was stored",
+            crate::reference::store::DEFAULT_RETENTION.num_hours()
+        )));
+    }
     tracing::info!(added, readings, %first, %last, "reference readings uploaded from IAGA-2002");
-    Ok(Json(IagaUploadSummary {
+    let summary = IagaUploadSummary {
         added,
         readings,
         skipped: file.skipped,
         first,
         last,
         station: file.station,
-    }))
+    };
+    audit(
+        &state,
+        &user.name,
+        "reference_upload",
+        serde_json::to_value(&summary).unwrap_or_default(),
+    )
+    .await?;
+    Ok(Json(summary))
 }
 
 /// Body of `POST /api/reference/manual`.
@@ -96,9 +126,11 @@ struct ManualEntry {
 /// stores the reading (and sends it to live subscribers); answers 201 with it.
 async fn add_manual(
     State(state): State<Arc<AppState>>,
-    Operator(user): Operator,
+    operator: Operator,
     body: Bytes,
 ) -> Result<(StatusCode, Json<ReferenceReading>), ApiError> {
+    require_control(&state, &operator)?;
+    let user = &operator.0;
     let entry: ManualEntry = serde_json::from_slice(&body).map_err(|err| {
         ApiError::BadRequest(format!(
             "bad manual reading: {err} (expected {{\"time\": ISO 8601, \"f_nt\": number}})"
@@ -107,13 +139,40 @@ async fn add_manual(
     let reading = manual_reading(&entry.time, entry.f_nt)
         .map_err(|err| ApiError::BadRequest(err.to_string()))?;
     tracing::info!(user = %user.name, time = %reading.time, f_nt = reading.f_nt, "reference reading typed in");
-    if !state.reference.push(reading.clone()) {
-        return Err(ApiError::BadRequest(format!(
-            "reading at {} is older than the readings kept",
-            reading.time
-        )));
-    }
+    state
+        .reference
+        .push(reading.clone())
+        .map_err(|refused| ApiError::BadRequest(refused.to_string()))?;
+    audit(
+        &state,
+        &user.name,
+        "reference_manual",
+        serde_json::to_value(&reading).unwrap_or_default(),
+    )
+    .await?;
     Ok((StatusCode::CREATED, Json(reading)))
+}
+
+/// Reference data entered by hand or uploaded are part of the calibration's record: who
+/// added what, when.
+async fn audit(
+    state: &AppState,
+    user: &str,
+    command: &str,
+    arguments: serde_json::Value,
+) -> Result<(), ApiError> {
+    state
+        .storage
+        .append_audit(NewAuditEntry {
+            time: Utc::now(),
+            user: user.to_string(),
+            command: command.to_string(),
+            arguments,
+            outcome: "ok".into(),
+            ok: true,
+        })
+        .await?;
+    Ok(())
 }
 
 #[derive(Debug, Deserialize)]
@@ -125,6 +184,7 @@ struct RecentQuery {
 /// first.
 async fn recent(
     State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
     query: Result<Query<RecentQuery>, QueryRejection>,
 ) -> Result<Json<Vec<ReferenceReading>>, ApiError> {
     let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;
@@ -157,6 +217,7 @@ pub struct ReferenceWindow {
 /// `GET /api/reference/window?from=ISO&to=ISO`: 404 if no reading falls in it.
 async fn window(
     State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
     query: Result<Query<WindowQuery>, QueryRejection>,
 ) -> Result<Json<ReferenceWindow>, ApiError> {
     let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;

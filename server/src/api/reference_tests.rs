@@ -12,11 +12,20 @@ use tower::ServiceExt;
 use crate::AppState;
 use crate::api::test_support::{login, state_with_users};
 
-/// Sends `request` through the whole app; a POST goes as the operator `anna` (mutating
-/// reference endpoints are operator-only).
+/// Sends `request` through the whole app; without a cookie of its own it goes as the operator
+/// `anna`, holding instrument control (the reference feeds her calibration).
 async fn call(state: &Arc<AppState>, mut request: Request<Body>) -> (StatusCode, Value) {
-    if request.method() == Method::POST && !request.headers().contains_key(header::COOKIE) {
+    if !request.headers().contains_key(header::COOKIE) {
         let cookie = login(state, "anna", "anna-password").await;
+        let take = crate::api::test_support::call(
+            state,
+            Method::POST,
+            "/api/control/take",
+            Some(&cookie),
+            None,
+        )
+        .await;
+        assert_eq!(take.status, StatusCode::OK, "{}", take.json);
         request
             .headers_mut()
             .insert(header::COOKIE, cookie.parse().expect("cookie header"));
@@ -190,14 +199,17 @@ async fn bad_manual_readings_are_400_naming_the_problem() {
 async fn recent_lists_the_last_readings_oldest_first() {
     let state = state_with_users().await;
     for minute in 0..5 {
-        state.reference.push(ReferenceReading {
-            time: format!("2026-12-12T10:0{minute}:00Z")
-                .parse()
-                .expect("time"),
-            f_nt: 47_000.0 + f64::from(minute),
-            quality: Some(99),
-            source: ReferenceSource::Gsm90,
-        });
+        state
+            .reference
+            .push(ReferenceReading {
+                time: format!("2026-12-12T10:0{minute}:00Z")
+                    .parse()
+                    .expect("time"),
+                f_nt: 47_000.0 + f64::from(minute),
+                quality: Some(99),
+                source: ReferenceSource::Gsm90,
+            })
+            .expect("stored");
     }
     let (status, body) = call(&state, get("/api/reference/recent?n=2")).await;
     assert_eq!(status, StatusCode::OK);
@@ -305,4 +317,102 @@ async fn observers_cannot_add_reference_readings() {
     let (status, body) = call(&state, request).await;
     assert_eq!(status, StatusCode::FORBIDDEN, "{body}");
     assert!(state.reference.is_empty());
+}
+
+#[tokio::test]
+async fn reference_data_need_a_login_to_read_and_control_to_change() {
+    let state = state_with_users().await;
+    for path in [
+        "/api/reference/recent",
+        "/api/reference/window?from=2026-12-12T10:00:00Z&to=2026-12-12T10:02:30Z",
+    ] {
+        let response = crate::api::test_support::call(&state, Method::GET, path, None, None).await;
+        assert_eq!(response.status, StatusCode::UNAUTHORIZED, "{path}");
+    }
+    // An operator without control is told who has it, and nothing is stored.
+    let (status, _) = call(&state, get("/api/reference/recent")).await;
+    assert_eq!(status, StatusCode::OK, "anna takes control");
+    let bruno = login(&state, "bruno", "bruno-password").await;
+    let mut request = post(
+        "/api/reference/manual",
+        r#"{"time": "2026-12-12T10:30:00Z", "f_nt": 47513.2}"#,
+    );
+    request
+        .headers_mut()
+        .insert(header::COOKIE, bruno.parse().expect("cookie header"));
+    let (status, body) = call(&state, request).await;
+    assert_eq!(status, StatusCode::CONFLICT, "{body}");
+    assert!(
+        body["error"].as_str().expect("message").contains("anna"),
+        "{body}"
+    );
+    assert!(state.reference.is_empty());
+}
+
+#[tokio::test]
+async fn reference_changes_are_audited() {
+    let state = state_with_users().await;
+    let (status, _) = call(&state, post("/api/reference/iaga", IAGA)).await;
+    assert_eq!(status, StatusCode::OK);
+    let (status, _) = call(
+        &state,
+        post(
+            "/api/reference/manual",
+            r#"{"time": "2026-12-12T10:30:00Z", "f_nt": 47513.2}"#,
+        ),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED);
+    let audit = state.storage.list_audit(10, None).await.expect("audit");
+    let commands: Vec<(&str, &str)> = audit
+        .iter()
+        .map(|e| (e.command.as_str(), e.user.as_str()))
+        .collect();
+    assert_eq!(
+        commands,
+        [("reference_manual", "anna"), ("reference_upload", "anna")]
+    );
+    assert_eq!(audit[0].arguments["f_nt"], 47513.2);
+    assert_eq!(audit[1].arguments["added"], 3);
+}
+
+#[tokio::test]
+async fn a_reading_with_a_wrong_date_is_refused_and_wipes_nothing() {
+    let state = state_with_users().await;
+    let (status, _) = call(&state, post("/api/reference/iaga", IAGA)).await;
+    assert_eq!(status, StatusCode::OK);
+    // 2062 for 2026: the store's clock reads 2026-12-13 00:00 in these tests.
+    let (status, body) = call(
+        &state,
+        post(
+            "/api/reference/manual",
+            r#"{"time": "2062-12-12T10:30:00Z", "f_nt": 47513.2}"#,
+        ),
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
+    assert!(
+        body["error"]
+            .as_str()
+            .expect("message")
+            .starts_with("reading at 2062-12-12 10:30:00 UTC is later than the clock"),
+        "{body}"
+    );
+    assert_eq!(
+        state.reference.len(),
+        3,
+        "the uploaded readings are all still there"
+    );
+
+    // A file whose readings all lie before what is kept adds nothing, and says so.
+    let old = IAGA
+        .replace("2026-12-12", "2026-12-01")
+        .replace(" 346 ", " 335 ");
+    let (status, body) = call(&state, post("/api/reference/iaga", old)).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
+    let message = body["error"].as_str().expect("message");
+    assert!(
+        message.contains("is older than the 48 h kept") && message.contains("nothing was stored"),
+        "{message}"
+    );
 }

@@ -17,4 +17,4 @@ pub use serial::{
     ReferenceSerialConfig, ReferenceSerialHandle, ReferenceSerialStats, reading_from_line,
     spawn_reference_serial,
 };
-pub use store::ReferenceStore;
+pub use store::{Clock, ReadingRefused, ReferenceStore};

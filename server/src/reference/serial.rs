@@ -232,9 +232,12 @@ async fn read_lines<Io: AsyncRead + Unpin>(
             )),
             Err(err) => return (Err(err), got_lines),
         };
+        // A reading the store refuses (a wrong date, older than what is kept) is a bad line
+        // like any other: counted and said, not counted as a reading.
+        let result =
+            result.and_then(|reading| store.push(reading).map_err(|refused| refused.to_string()));
         match result {
-            Ok(reading) => {
-                store.push(reading);
+            Ok(()) => {
                 stats.send_modify(|s| {
                     s.lines += 1;
                     s.readings += 1;

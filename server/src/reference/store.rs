@@ -3,7 +3,7 @@
 
 use std::collections::VecDeque;
 use std::fmt;
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use chrono::{DateTime, TimeDelta, Utc};
 use taratura_shared::api::ReferenceReading;
@@ -16,6 +16,10 @@ pub const DEFAULT_RETENTION: TimeDelta = TimeDelta::hours(48);
 /// At most this many readings are kept, whatever their times: 48 h at 2 Hz, plus an uploaded
 /// one-second IAGA-2002 day. About 40 bytes each.
 pub const DEFAULT_MAX_READINGS: usize = 48 * 3600 * 2 + 86_400;
+/// How far after the clock a reading may be: a reference clock a little fast, a time typed to
+/// the next minute. Beyond, it is a wrong date (a typo, an unset clock), and storing it would
+/// push every real reading out of the retention.
+pub const MAX_AHEAD: TimeDelta = TimeDelta::minutes(2);
 /// Readings a slow subscriber may fall behind before it is told it lagged.
 const BROADCAST_CAPACITY: usize = 1024;
 
@@ -31,6 +35,30 @@ pub struct ReferenceStore {
     retention: TimeDelta,
     max_readings: usize,
     live: broadcast::Sender<ReferenceReading>,
+    /// What "now" is for the readings: the wall clock, or the simulation's virtual clock.
+    clock: Clock,
+}
+
+/// A source of the current time.
+pub type Clock = Arc<dyn Fn() -> DateTime<Utc> + Send + Sync>;
+
+/// Why a reading was not stored.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ReadingRefused {
+    #[error(
+        "reading at {time} is later than the clock ({now}) by more than {ahead_s} s: check its \
+         date and the reference magnetometer's clock",
+        ahead_s = MAX_AHEAD.num_seconds()
+    )]
+    InFuture {
+        time: DateTime<Utc>,
+        now: DateTime<Utc>,
+    },
+    #[error("reading at {time} is older than the readings kept (from {oldest})")]
+    TooOld {
+        time: DateTime<Utc>,
+        oldest: DateTime<Utc>,
+    },
 }
 
 impl Default for ReferenceStore {
@@ -58,6 +86,24 @@ impl ReferenceStore {
             retention,
             max_readings: max_readings.max(1),
             live: broadcast::channel(BROADCAST_CAPACITY).0,
+            clock: Arc::new(Utc::now),
+        }
+    }
+
+    /// The same store judging "the future" by `clock` (the simulation's virtual time, or a
+    /// fixed time in tests).
+    pub fn with_clock(mut self, clock: Clock) -> Self {
+        self.clock = clock;
+        self
+    }
+
+    /// Refuses a time more than [`MAX_AHEAD`] after the clock.
+    fn check_not_ahead(&self, time: DateTime<Utc>) -> Result<(), ReadingRefused> {
+        let now = (self.clock)();
+        if time > now + MAX_AHEAD {
+            Err(ReadingRefused::InFuture { time, now })
+        } else {
+            Ok(())
         }
     }
 
@@ -68,9 +114,10 @@ impl ReferenceStore {
     }
 
     /// Stores a live reading (serial line, manual entry) and sends it to the subscribers,
-    /// unless it is already too old to keep. Returns whether it was kept.
-    pub fn push(&self, reading: ReferenceReading) -> bool {
-        let kept = {
+    /// unless it is later than the clock allows or already too old to keep.
+    pub fn push(&self, reading: ReferenceReading) -> Result<(), ReadingRefused> {
+        self.check_not_ahead(reading.time)?;
+        let (kept, oldest) = {
             let mut readings = self.lock();
             let index = readings.partition_point(|r| r.time <= reading.time);
             // Equal times sit just before `index`.
@@ -85,22 +132,35 @@ impl ReferenceStore {
                 None => readings.insert(index, reading.clone()),
             }
             let oldest_kept = self.prune(&mut readings);
-            oldest_kept.is_some_and(|oldest| reading.time >= oldest)
+            (
+                oldest_kept.is_some_and(|oldest| reading.time >= oldest),
+                oldest_kept,
+            )
         };
-        if kept {
-            // No subscriber is not an error: nobody is watching.
-            let _ = self.live.send(reading);
+        if !kept {
+            return Err(ReadingRefused::TooOld {
+                time: reading.time,
+                oldest: oldest.unwrap_or(reading.time),
+            });
         }
-        kept
+        // No subscriber is not an error: nobody is watching.
+        let _ = self.live.send(reading);
+        Ok(())
     }
 
     /// Stores a batch of readings (an uploaded file) in one merge; they are not sent to the
     /// subscribers (they are history, not live). Returns how many of them are kept after
-    /// dropping what is beyond the retention.
-    pub fn extend(&self, batch: impl IntoIterator<Item = ReferenceReading>) -> usize {
+    /// dropping what is beyond the retention. A batch reaching later than the clock allows is
+    /// refused whole: it is the wrong file or a wrong date, and nothing of it is stored.
+    pub fn extend(
+        &self,
+        batch: impl IntoIterator<Item = ReferenceReading>,
+    ) -> Result<usize, ReadingRefused> {
         let mut batch: Vec<ReferenceReading> = batch.into_iter().collect();
-        if batch.is_empty() {
-            return 0;
+        if let Some(latest) = batch.iter().map(|r| r.time).max() {
+            self.check_not_ahead(latest)?;
+        } else {
+            return Ok(0);
         }
         // Stable: of duplicates within the batch, the last one wins below.
         batch.sort_by_key(|r| r.time);
@@ -143,7 +203,12 @@ impl ReferenceStore {
         }
         let kept = merged.iter().filter(|(_, from_batch)| *from_batch).count();
         *readings = merged.into_iter().map(|(r, _)| r).collect();
-        kept
+        Ok(kept)
+    }
+
+    /// The oldest reading kept, if any.
+    pub fn oldest(&self) -> Option<DateTime<Utc>> {
+        self.lock().front().map(|r| r.time)
     }
 
     /// Drops what is beyond the retention or the count; returns the oldest time kept.

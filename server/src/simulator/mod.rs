@@ -109,6 +109,12 @@ impl SimulatorHandle {
         self.control.state().lemi_port.device
     }
 
+    /// The simulation's virtual clock: "now" for the data it produces (at `--sim-rate 10` it
+    /// runs ten times faster than the wall clock).
+    pub fn clock(&self) -> clock::VirtualClock {
+        *self.control.shared().clock()
+    }
+
     /// A handle to control the simulation.
     pub fn control(&self) -> SimControl {
         self.control.clone()
