@@ -65,7 +65,8 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             let dir = args.data_dir.join("recordings");
             let recorder = LemiBinRecorder::new(&dir, &args.sensor_id)
                 .with_context(|| format!("cannot record into {}", dir.display()))?;
-            spawn_recorder(instrument.frames(), recorder);
+            let (_task, health) = spawn_recorder(instrument.frames(), recorder);
+            state.recording = Some(health);
             tracing::info!(dir = %dir.display(), "recording the raw stream as LemiBin");
         }
         tokio::spawn(read_coefficients_once(instrument.clone()));

@@ -38,6 +38,8 @@ pub struct AppState {
     pub tolerances: Tolerances,
     /// Failed logins per name, to slow down password guessing.
     pub login_throttle: LoginThrottle,
+    /// The LemiBin recorder's health, when the raw stream is recorded.
+    pub recording: Option<tokio::sync::watch::Receiver<taratura_shared::api::RecordingStatus>>,
 }
 
 impl AppState {
@@ -58,6 +60,7 @@ impl AppState {
             latest_frame: RwLock::new(None),
             tolerances: Tolerances::default(),
             login_throttle: LoginThrottle::default(),
+            recording: None,
         }
     }
 

@@ -17,6 +17,18 @@ async fn the_lemibin_file_has_the_exact_header_and_169_byte_records() {
             s["counters"]["frames"].as_u64().unwrap_or(0) >= 20
         })
         .await;
+    // The operator can see the recording works: the file, the count, no error.
+    let (code, health) = admin.get("/api/recording").await;
+    assert_eq!(code, 200, "{health}");
+    assert_eq!(health["failing"], false, "{health}");
+    assert!(health["recorded"].as_u64().unwrap_or(0) >= 1, "{health}");
+    let today = chrono::Utc::now().format("%Y-%m-%d").to_string();
+    assert!(
+        health["file"]
+            .as_str()
+            .is_some_and(|f| f.ends_with(&format!("LEMI025_22_0003_{today}.bin"))),
+        "{health}"
+    );
     // The file grows ten times a second while the server runs: stop it (as a service manager
     // would) so the reads below and `taratura decode` see the same, final bytes. Stopping must
     // also leave no torn record behind.
@@ -33,7 +45,6 @@ async fn the_lemibin_file_has_the_exact_header_and_169_byte_records() {
         .and_then(|n| n.to_str())
         .expect("name")
         .to_string();
-    let today = chrono::Utc::now().format("%Y-%m-%d").to_string();
     assert_eq!(name, format!("LEMI025_22_0003_{today}.bin"));
 
     let bytes = std::fs::read(&files[0]).expect("read recording");

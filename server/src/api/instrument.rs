@@ -5,6 +5,7 @@
 //!   Every command, refused or not, is written to the audit trail with user, time, arguments
 //!   and outcome.
 //! - `GET  /api/audit?limit=&before=` — the audit trail, newest first.
+//! - `GET  /api/recording` — the LemiBin recording's health (file, counts, last error).
 //! - `GET  /api/coefficients/snapshots` — the backups taken before every coefficient write.
 
 use std::sync::Arc;
@@ -15,7 +16,9 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use chrono::Utc;
 use serde::Deserialize;
-use taratura_shared::api::{AuditEntry, CommandOutcome, CommandRequest, InstrumentStatus, Role};
+use taratura_shared::api::{
+    AuditEntry, CommandOutcome, CommandRequest, InstrumentStatus, RecordingStatus, Role,
+};
 
 use super::json::ApiJson;
 use crate::AppState;
@@ -29,6 +32,7 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/instrument/status", get(status))
         .route("/instrument/commands", post(command))
         .route("/audit", get(audit))
+        .route("/recording", get(recording))
         .route("/coefficients/snapshots", get(snapshots))
         .route("/coefficients/snapshots/{id}", get(snapshot))
 }
@@ -128,6 +132,20 @@ impl From<CommandError> for ApiError {
             CommandError::Instrument(message) => ApiError::Instrument(message),
             CommandError::Internal(err) => ApiError::Internal(err),
         }
+    }
+}
+
+async fn recording(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+) -> Result<Json<RecordingStatus>, ApiError> {
+    match &state.recording {
+        Some(health) => Ok(Json(health.borrow().clone())),
+        None => Err(ApiError::NotFound(
+            "the raw stream is not recorded on this server (started with --no-record or \
+             without an instrument)"
+                .into(),
+        )),
     }
 }
 

@@ -21,7 +21,11 @@ pub struct LemiBinRecorder {
     sensor_id: String,
     header_line: Vec<u8>,
     current: Option<DayFile>,
+    last_sync: Option<std::time::Instant>,
 }
+
+/// How often the file is synced to the disk.
+const SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 impl LemiBinRecorder {
     /// A recorder writing into `dir` (created if missing) for the sensor `sensor_id`
@@ -39,6 +43,7 @@ impl LemiBinRecorder {
             sensor_id: header.sensor_id.clone(),
             header_line: header.encode().into_bytes(),
             current: None,
+            last_sync: None,
         })
     }
 
@@ -70,11 +75,20 @@ impl LemiBinRecorder {
         };
         let DayFile { file, path, .. } = &day;
         let mut file = file;
+        // Synced to the disk about once a second: after a power cut the file then ends at most
+        // a second early, never in a tail the file system did not keep.
+        let sync = self
+            .last_sync
+            .is_none_or(|last| last.elapsed() >= SYNC_EVERY);
         file.write_all(&bytes)
             .and_then(|()| file.flush())
+            .and_then(|()| if sync { file.sync_data() } else { Ok(()) })
             .map_err(|err| {
                 io::Error::new(err.kind(), format!("writing {}: {err}", path.display()))
             })?;
+        if sync {
+            self.last_sync = Some(std::time::Instant::now());
+        }
         // Kept only after a good write: after a failure the next frame reopens the file (and
         // cuts off a torn record).
         self.current = Some(day);

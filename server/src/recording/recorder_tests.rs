@@ -284,7 +284,8 @@ async fn the_task_records_the_broadcast_and_counts_lost_frames() {
         frames.send(recorded(i, t)).expect("a receiver");
     }
     drop(frames);
-    let summary = run_recorder(rx, recorder).await;
+    let (health, watcher) = tokio::sync::watch::channel(Default::default());
+    let summary = run_recorder(rx, recorder, health).await;
     assert_eq!(
         summary,
         RecorderSummary {
@@ -293,6 +294,8 @@ async fn the_task_records_the_broadcast_and_counts_lost_frames() {
             failed: 0
         }
     );
+    let health = watcher.borrow().clone();
+    assert_eq!((health.recorded, health.lost, health.failed), (2, 3, 0));
     let path = dir.path().join("LEMI025_22_0003_2026-12-12.bin");
     assert_eq!(read_back(&path), [(raw_frame(3), t), (raw_frame(4), t)]);
 }
@@ -303,16 +306,41 @@ async fn the_task_survives_frames_it_cannot_write() {
     let recorder = LemiBinRecorder::new(dir.path(), SENSOR).expect("recorder");
     let t = at(2026, 12, 12, 10, 0, 0, 0);
     let (frames, rx) = broadcast::channel(16);
-    let task = crate::recording::spawn_recorder(rx, recorder);
+    let (task, mut health) = crate::recording::spawn_recorder(rx, recorder);
     let mut bad = RecordedFrame {
         raw: raw_frame(0),
         received_at: t,
     };
     bad.raw[148] = 9;
     frames.send(Arc::new(bad)).expect("a receiver");
+    // The failure shows in the health before the next frame comes.
+    let failing = health
+        .wait_for(|h| h.failing)
+        .await
+        .expect("health published")
+        .clone();
+    assert_eq!(failing.failed, 1);
+    assert!(
+        failing
+            .last_error
+            .as_deref()
+            .is_some_and(|e| e.contains("not a LEMI-025 frame")),
+        "{failing:?}"
+    );
+    assert!(failing.last_error_at.is_some());
     frames.send(recorded(1, t)).expect("a receiver");
     drop(frames);
     let summary = task.await.expect("task ends when the broadcast closes");
+    let health = health.borrow().clone();
+    assert!(!health.failing, "recording works again: {health:?}");
+    assert_eq!((health.recorded, health.failed, health.lost), (1, 1, 0));
+    assert!(
+        health
+            .file
+            .as_deref()
+            .is_some_and(|f| f.ends_with("LEMI025_22_0003_2026-12-12.bin")),
+        "{health:?}"
+    );
     assert_eq!(
         summary,
         RecorderSummary {

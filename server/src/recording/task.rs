@@ -3,9 +3,10 @@
 use std::sync::Arc;
 
 use chrono::{DateTime, Utc};
+use taratura_shared::api::RecordingStatus;
 use taratura_shared::protocol::FRAME_LEN;
-use tokio::sync::broadcast;
 use tokio::sync::broadcast::error::RecvError;
+use tokio::sync::{broadcast, watch};
 use tokio::task::JoinHandle;
 
 use super::LemiBinRecorder;
@@ -49,9 +50,12 @@ pub struct RecorderSummary {
 /// Records every frame of `frames` until the broadcast closes. Lost frames (the recorder fell
 /// behind) and write failures are logged and counted, never fatal; file writes run on the
 /// blocking pool.
+///
+/// What it does is published on `health` for the status API.
 pub async fn run_recorder<F: RecordableFrame>(
     mut frames: broadcast::Receiver<Arc<F>>,
     mut recorder: LemiBinRecorder,
+    health: watch::Sender<RecordingStatus>,
 ) -> RecorderSummary {
     let mut summary = RecorderSummary::default();
     let mut failing = false;
@@ -60,6 +64,7 @@ pub async fn run_recorder<F: RecordableFrame>(
             Ok(frame) => frame,
             Err(RecvError::Lagged(missed)) => {
                 summary.lost += missed;
+                health.send_modify(|h| h.lost = summary.lost);
                 tracing::warn!(
                     missed,
                     lost_total = summary.lost,
@@ -83,6 +88,19 @@ pub async fn run_recorder<F: RecordableFrame>(
                 return summary;
             }
         };
+        match &result {
+            Ok(()) => health.send_modify(|h| {
+                h.recorded = summary.recorded + 1;
+                h.failing = false;
+                h.file = recorder.current_path().map(|p| p.display().to_string());
+            }),
+            Err(err) => health.send_modify(|h| {
+                h.failed = summary.failed + 1;
+                h.failing = true;
+                h.last_error = Some(err.to_string());
+                h.last_error_at = Some(Utc::now());
+            }),
+        }
         match result {
             Ok(()) => {
                 summary.recorded += 1;
@@ -105,10 +123,17 @@ pub async fn run_recorder<F: RecordableFrame>(
     summary
 }
 
-/// [`run_recorder`] as a task.
+/// [`run_recorder`] as a task, with the receiver of its health.
 pub fn spawn_recorder<F: RecordableFrame>(
     frames: broadcast::Receiver<Arc<F>>,
     recorder: LemiBinRecorder,
-) -> JoinHandle<RecorderSummary> {
-    tokio::spawn(run_recorder(frames, recorder))
+) -> (
+    JoinHandle<RecorderSummary>,
+    watch::Receiver<RecordingStatus>,
+) {
+    let (health, watcher) = watch::channel(RecordingStatus::default());
+    (
+        tokio::spawn(run_recorder(frames, recorder, health)),
+        watcher,
+    )
 }

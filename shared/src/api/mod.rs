@@ -7,6 +7,7 @@ pub mod control;
 pub mod health;
 pub mod instrument;
 pub mod live;
+pub mod recording;
 pub mod session;
 pub mod user;
 
@@ -16,5 +17,6 @@ pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};
 pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
 pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
+pub use recording::RecordingStatus;
 pub use session::{CalibrationSession, SessionState};
 pub use user::{LoginRequest, Role, UserInfo};
