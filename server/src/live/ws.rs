@@ -4,17 +4,19 @@ use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::State;
-use axum::extract::ws::{Message, WebSocketUpgrade};
+use axum::extract::ws::{CloseFrame, Message, WebSocketUpgrade, close_code};
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use futures::{Sink, SinkExt, Stream, StreamExt};
 use taratura_shared::api::LiveMessage;
 use tokio::sync::broadcast::{self, error::RecvError};
+use tokio::time::{Duration, Instant};
 
 use super::origin_allowed;
 use crate::AppState;
 use crate::auth::CurrentUser;
+use crate::auth::cookie::session_token;
 use crate::error::ApiError;
 
 pub fn router() -> Router<Arc<AppState>> {
@@ -41,24 +43,48 @@ async fn upgrade(
     tracing::debug!(user = %user.name, clients = state.live.clients() + 1, "live client connected");
     let rx = state.live.subscribe();
     let hello = state.live_hello();
+    let token = session_token(&headers).unwrap_or_default().to_string();
+    let ended = session_ended(state.clone(), token);
     ws.on_upgrade(move |socket| async move {
         let (sink, stream) = socket.split();
-        if let Err(err) = forward(hello, rx, sink, stream).await {
+        if let Err(err) = forward(hello, rx, sink, stream, ended).await {
             tracing::debug!(error = %err, "live client went away");
         }
     })
     .into_response()
 }
 
-/// Pumps the live stream to one client until it closes or the hub goes away.
+/// How often an open live stream checks that its login session still exists (a logout, an
+/// expiry, a changed password end it), and pings the client (a dead connection then fails
+/// and is dropped).
+pub const SESSION_RECHECK: Duration = Duration::from_secs(30);
+
+/// Resolves when the login session behind `token` has ended.
+async fn session_ended(state: Arc<AppState>, token: String) {
+    let mut every = tokio::time::interval_at(Instant::now() + SESSION_RECHECK, SESSION_RECHECK);
+    loop {
+        every.tick().await;
+        match state.storage.user_for_session(&token).await {
+            Ok(Some(_)) => {}
+            Ok(None) => return,
+            // The database hiccuped: keep streaming, ask again next time.
+            Err(error) => tracing::warn!(%error, "cannot check a live client's session"),
+        }
+    }
+}
+
+/// Pumps the live stream to one client until it closes, the hub goes away, or `ended`
+/// resolves (the login session is over: the client is told so in the close frame).
 ///
 /// Written against `Sink`/`Stream` so that tests drive it with channels. `hello` messages are
-/// sent first (the current status, so a new page shows the state at once).
+/// sent first (the current status, so a new page shows the state at once). The client is
+/// pinged every [`SESSION_RECHECK`].
 pub async fn forward<S, R, E>(
     hello: Vec<Arc<str>>,
     mut rx: broadcast::Receiver<Arc<str>>,
     mut sink: S,
     mut incoming: R,
+    ended: impl Future<Output = ()>,
 ) -> Result<(), S::Error>
 where
     S: Sink<Message> + Unpin,
@@ -67,8 +93,19 @@ where
     for text in hello {
         sink.send(Message::Text(text.as_ref().into())).await?;
     }
+    let mut ended = std::pin::pin!(ended);
+    let mut ping = tokio::time::interval_at(Instant::now() + SESSION_RECHECK, SESSION_RECHECK);
     loop {
         tokio::select! {
+            () = &mut ended => {
+                let close = CloseFrame {
+                    code: close_code::POLICY,
+                    reason: "the login session has ended: log in again".into(),
+                };
+                let _ = sink.send(Message::Close(Some(close))).await;
+                return Ok(());
+            }
+            _ = ping.tick() => sink.send(Message::Ping(Default::default())).await?,
             message = rx.recv() => match message {
                 Ok(text) => sink.send(Message::Text(text.as_ref().into())).await?,
                 Err(RecvError::Lagged(missed)) => {
@@ -114,6 +151,7 @@ mod tests {
             rx,
             sink,
             incoming,
+            std::future::pending(),
         ));
         for missed in 1..=3 {
             hub.publish(&LiveMessage::Lagged { missed });
@@ -139,7 +177,13 @@ mod tests {
         }
         let (sink, mut out) = mpsc::unbounded::<Message>();
         let (_client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
-        let _task = tokio::spawn(forward(Vec::new(), rx, sink, incoming));
+        let _task = tokio::spawn(forward(
+            Vec::new(),
+            rx,
+            sink,
+            incoming,
+            std::future::pending(),
+        ));
         let first: LiveMessage =
             serde_json::from_str(&text(&out.next().await.expect("notice"))).expect("json");
         assert_eq!(first, LiveMessage::Lagged { missed: 6 });
@@ -162,10 +206,17 @@ mod tests {
             hub.subscribe(),
             stalled_sink,
             stalled_in,
+            std::future::pending(),
         ));
         let (sink, mut out) = mpsc::unbounded::<Message>();
         let (_b, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
-        let _ok = tokio::spawn(forward(Vec::new(), hub.subscribe(), sink, incoming));
+        let _ok = tokio::spawn(forward(
+            Vec::new(),
+            hub.subscribe(),
+            sink,
+            incoming,
+            std::future::pending(),
+        ));
         for missed in 0..100 {
             assert_eq!(
                 hub.publish(&LiveMessage::Lagged { missed }),
@@ -183,11 +234,64 @@ mod tests {
         let hub = LiveHub::new(4);
         let (sink, _out) = mpsc::unbounded::<Message>();
         let (client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
-        let task = tokio::spawn(forward(Vec::new(), hub.subscribe(), sink, incoming));
+        let task = tokio::spawn(forward(
+            Vec::new(),
+            hub.subscribe(),
+            sink,
+            incoming,
+            std::future::pending(),
+        ));
         client_tx
             .unbounded_send(Ok(Message::Close(None)))
             .expect("send close");
         task.await.expect("task").expect("ok");
         assert_eq!(hub.clients(), 0, "the client's place in the ring is gone");
+    }
+
+    #[tokio::test]
+    async fn an_ended_session_closes_the_stream_with_its_reason() {
+        let hub = LiveHub::new(4);
+        let (sink, mut out) = mpsc::unbounded::<Message>();
+        let (_client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let (end, ended) = tokio::sync::oneshot::channel::<()>();
+        let task = tokio::spawn(forward(
+            Vec::new(),
+            hub.subscribe(),
+            sink,
+            incoming,
+            async move {
+                let _ = ended.await;
+            },
+        ));
+        hub.publish(&LiveMessage::Lagged { missed: 1 });
+        assert!(matches!(out.next().await, Some(Message::Text(_))));
+        end.send(()).expect("the pump is running");
+        match out.next().await {
+            Some(Message::Close(Some(frame))) => {
+                assert_eq!(frame.code, close_code::POLICY);
+                assert_eq!(
+                    frame.reason.as_str(),
+                    "the login session has ended: log in again"
+                );
+            }
+            other => panic!("expected a close frame, got {other:?}"),
+        }
+        task.await.expect("task").expect("ok");
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn the_client_is_pinged_while_nothing_happens() {
+        let hub = LiveHub::new(4);
+        let (sink, mut out) = mpsc::unbounded::<Message>();
+        let (_client_tx, incoming) = mpsc::unbounded::<Result<Message, std::io::Error>>();
+        let _task = tokio::spawn(forward(
+            Vec::new(),
+            hub.subscribe(),
+            sink,
+            incoming,
+            std::future::pending(),
+        ));
+        assert!(matches!(out.next().await, Some(Message::Ping(_))));
+        assert!(hub.clients() == 1);
     }
 }
