@@ -9,7 +9,9 @@ use axum::serve::ListenerExt;
 use tokio::signal::unix::{SignalKind, signal};
 use tracing_subscriber::EnvFilter;
 
-use crate::auth::{CurrentUser, Operator, ensure_first_operator, first_operator_notice};
+use crate::auth::{
+    CurrentUser, Operator, ensure_first_operator, first_operator_notice, spawn_control_watch,
+};
 use crate::cli::serve::ServeArgs;
 use crate::instrument::{DriverCommand, InstrumentHandle, SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
@@ -84,6 +86,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
 
     let state = Arc::new(state);
     bridge::spawn(state.clone());
+    spawn_control_watch(state.clone());
     let mut router = app(state.clone());
     if let Some(extra) = router_extra {
         // Looking at the simulation needs a login; moving the virtual sensor is the operator's.

@@ -5,6 +5,7 @@
 use chrono::TimeDelta;
 
 pub mod control;
+pub mod control_watch;
 pub mod cookie;
 pub mod extract;
 pub mod first_start;
@@ -13,6 +14,7 @@ pub mod throttle;
 pub mod token;
 
 pub use control::{ControlError, ControlLock, Taken, require_control};
+pub use control_watch::spawn_control_watch;
 pub use cookie::SESSION_COOKIE;
 pub use extract::{CurrentUser, Operator};
 pub use first_start::{ensure_first_operator, first_operator_notice};

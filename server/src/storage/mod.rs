@@ -54,6 +54,9 @@ pub trait Storage: Send + Sync + 'static {
     async fn user_for_session(&self, token: &str) -> Result<Option<UserInfo>, StorageError>;
     /// Ends a session; true if it existed.
     async fn delete_session(&self, token: &str) -> Result<bool, StorageError>;
+    /// Whether `user` is an operator with at least one live (unexpired) session: whether they
+    /// can still act on the instrument control they hold.
+    async fn operator_has_session(&self, user: &str) -> Result<bool, StorageError>;
 
     /// Appends to the audit trail; returns the new entry's id (ids increase with time of append).
     async fn append_audit(&self, entry: NewAuditEntry) -> Result<i64, StorageError>;

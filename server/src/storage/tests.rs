@@ -178,8 +178,15 @@ async fn sessions_identify_their_user_until_deleted_or_expired(storage: &dyn Sto
     );
     assert_eq!(user("f".repeat(64)).await, None, "unknown token");
     assert_eq!(user("not a token".into()).await, None);
+    let has = |name: &'static str| async move {
+        storage.operator_has_session(name).await.expect("lookup")
+    };
+    assert!(has("anna").await);
+    assert!(!has("zoe").await, "an observer's session does not count");
+    assert!(!has("bruno").await, "no such user");
 
     assert!(storage.delete_session(&anna_token).await.expect("delete"));
+    assert!(!has("anna").await, "her only session ended");
     assert!(
         !storage
             .delete_session(&anna_token)
@@ -194,6 +201,7 @@ async fn sessions_identify_their_user_until_deleted_or_expired(storage: &dyn Sto
         .await
         .expect("session");
     assert_eq!(user(expired).await, None);
+    assert!(!has("anna").await, "an expired session does not count");
 
     let err = storage
         .create_session("bruno", HOUR)

@@ -173,6 +173,10 @@ impl Storage for SqliteStorage {
         snapshots::get(&self.pool, id).await
     }
 
+    async fn operator_has_session(&self, user: &str) -> Result<bool, StorageError> {
+        sessions::operator_has_session(&self.pool, user).await
+    }
+
     async fn delete_snapshot(&self, id: i64) -> Result<bool, StorageError> {
         snapshots::delete(&self.pool, id).await
     }

@@ -79,3 +79,18 @@ pub(super) async fn delete(pool: &SqlitePool, token: &str) -> Result<bool, Stora
         .await?;
     Ok(deleted.rows_affected() > 0)
 }
+
+pub(super) async fn operator_has_session(
+    pool: &SqlitePool,
+    user: &str,
+) -> Result<bool, StorageError> {
+    let count: i64 = sqlx::query_scalar(
+        "SELECT COUNT(*) FROM sessions JOIN users ON users.name = sessions.user_name \
+         WHERE sessions.user_name = ? AND users.role = 'operator' AND sessions.expires_unix > ?",
+    )
+    .bind(user)
+    .bind(Utc::now().timestamp())
+    .fetch_one(pool)
+    .await?;
+    Ok(count > 0)
+}
