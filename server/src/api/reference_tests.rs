@@ -4,10 +4,8 @@ use std::sync::Arc;
 
 use axum::body::Body;
 use axum::http::{Method, Request, StatusCode, header};
-use http_body_util::BodyExt;
 use serde_json::{Value, json};
 use taratura_shared::api::{ReferenceReading, ReferenceSource};
-use tower::ServiceExt;
 
 use crate::AppState;
 use crate::api::test_support::{login, state_with_users};
@@ -30,20 +28,8 @@ async fn call(state: &Arc<AppState>, mut request: Request<Body>) -> (StatusCode,
             .headers_mut()
             .insert(header::COOKIE, cookie.parse().expect("cookie header"));
     }
-    let response = crate::app(state.clone())
-        .oneshot(request)
-        .await
-        .expect("response");
-    let status = response.status();
-    let bytes = response
-        .into_body()
-        .collect()
-        .await
-        .expect("body")
-        .to_bytes();
-    let body = serde_json::from_slice(&bytes)
-        .unwrap_or_else(|_| panic!("JSON body: {}", String::from_utf8_lossy(&bytes)));
-    (status, body)
+    let response = crate::api::test_support::send(state, request).await;
+    (response.status, response.json)
 }
 
 fn post(uri: &str, body: impl Into<Body>) -> Request<Body> {

@@ -38,8 +38,13 @@ pub(crate) async fn call(
         }
         None => Body::empty(),
     };
+    send(state, request.body(body).expect("request")).await
+}
+
+/// Sends a ready-made request through [`app`].
+pub(crate) async fn send(state: &Arc<AppState>, request: Request<Body>) -> TestResponse {
     let response = app(state.clone())
-        .oneshot(request.body(body).expect("request"))
+        .oneshot(request)
         .await
         .expect("response");
     let status = response.status();
