@@ -253,4 +253,63 @@ mod tests {
         assert!(!audit[0].ok);
         assert_eq!(audit[0].arguments["code"], 0);
     }
+
+    #[tokio::test]
+    async fn a_command_whose_request_is_dropped_still_runs_and_is_audited() {
+        use std::sync::Arc;
+
+        use axum::body::Body;
+        use axum::http::{Request, header};
+        use taratura_shared::api::Role;
+        use tower::ServiceExt;
+
+        use crate::AppState;
+        use crate::instrument::tests::fake::{FakeConfig, connect};
+        use crate::storage::{SqliteStorage, Storage};
+
+        let storage = SqliteStorage::in_memory().await.expect("database");
+        storage
+            .create_user("anna", Role::Operator, "anna-password")
+            .await
+            .expect("user");
+        let mut state = AppState::build(None, Arc::new(storage));
+        let (instrument, _received) = connect(FakeConfig::default()).await;
+        state.instrument = Some(instrument.clone());
+        let state = Arc::new(state);
+        let cookie = login(&state, "anna", "anna-password").await;
+        state.control.take("anna", false).expect("free");
+
+        // Stopping takes a second or more (the frames must be seen to cease); the browser
+        // gives up long before.
+        let request = Request::post("/api/instrument/commands")
+            .header(header::COOKIE, &cookie)
+            .header(header::CONTENT_TYPE, "application/json")
+            .body(Body::from(r#"{"command": "stop_acquisition"}"#))
+            .expect("request");
+        let gave_up = tokio::time::timeout(
+            std::time::Duration::from_millis(50),
+            crate::app(state.clone()).oneshot(request),
+        )
+        .await;
+        assert!(gave_up.is_err(), "the stop answered within 50 ms");
+
+        let deadline = tokio::time::Instant::now() + std::time::Duration::from_secs(15);
+        let entry = loop {
+            let audit = state.storage.list_audit(10, None).await.expect("audit");
+            if let Some(entry) = audit.into_iter().next() {
+                break entry;
+            }
+            assert!(
+                tokio::time::Instant::now() < deadline,
+                "the dropped command was never audited"
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+        };
+        assert_eq!(
+            (entry.command.as_str(), entry.user.as_str(), entry.ok),
+            ("stop_acquisition", "anna", true),
+            "{entry:?}"
+        );
+        assert!(!instrument.status().recording, "the instrument did stop");
+    }
 }

@@ -43,10 +43,7 @@ pub(crate) async fn call(
 
 /// Sends a ready-made request through [`app`].
 pub(crate) async fn send(state: &Arc<AppState>, request: Request<Body>) -> TestResponse {
-    let response = app(state.clone())
-        .oneshot(request)
-        .await
-        .expect("response");
+    let response = app(state.clone()).oneshot(request).await.expect("response");
     let status = response.status();
     let headers = response.headers().clone();
     let bytes = response
