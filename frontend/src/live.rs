@@ -116,6 +116,7 @@ impl LiveFeed {
             }),
             LiveMessage::Status(status) => self.status.set(Some(*status)),
             LiveMessage::Lagged { missed } => self.missed.update(|m| *m += missed),
+            LiveMessage::Calibration(_) => {}
         }
     }
 }

@@ -4,6 +4,7 @@ pub mod api;
 pub mod app;
 pub mod auth;
 pub mod bridge;
+pub mod calibration;
 pub mod cli;
 pub mod commands;
 pub mod error;

@@ -86,6 +86,14 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
 
     let state = Arc::new(state);
     bridge::spawn(state.clone());
+    if state.instrument.is_some() {
+        let resumed = crate::calibration::resume::resume_all(&state)
+            .await
+            .context("reading the active calibration sessions")?;
+        if resumed > 0 {
+            tracing::info!(resumed, "active calibration sessions resumed");
+        }
+    }
     spawn_control_watch(state.clone());
     let mut router = app(state.clone());
     if let Some(extra) = router_extra {

@@ -40,6 +40,8 @@ pub struct AppState {
     pub login_throttle: LoginThrottle,
     /// The LemiBin recorder's health, when the raw stream is recorded.
     pub recording: Option<tokio::sync::watch::Receiver<taratura_shared::api::RecordingStatus>>,
+    /// The calibration sessions running on this server.
+    pub calibrations: crate::calibration::Calibrations,
 }
 
 impl AppState {
@@ -61,6 +63,7 @@ impl AppState {
             tolerances: Tolerances::default(),
             login_throttle: LoginThrottle::default(),
             recording: None,
+            calibrations: Default::default(),
         }
     }
 

@@ -7,6 +7,7 @@ use axum::Router;
 use crate::AppState;
 
 pub mod auth;
+pub mod calibrations;
 pub mod control;
 pub mod health;
 pub mod json;
@@ -26,5 +27,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(control::router())
         .merge(reference::router())
         .merge(instrument::router())
+        .merge(calibrations::router())
         .fallback(crate::error::api_not_found)
 }

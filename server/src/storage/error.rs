@@ -39,6 +39,10 @@ pub enum StorageError {
         key: String,
         detail: String,
     },
+    #[error("{instrument} already has an active calibration: session {id}")]
+    ActiveCalibration { instrument: String, id: i64 },
+    #[error("no calibration session {0}")]
+    UnknownCalibration(i64),
     #[error(transparent)]
     Hashing(#[from] crate::auth::password::HashError),
     #[error("password hashing task failed: {0}")]

@@ -3,8 +3,9 @@
 
 use async_trait::async_trait;
 use chrono::TimeDelta;
-use taratura_shared::api::{AuditEntry, Role, UserInfo};
+use taratura_shared::api::{AuditEntry, CalibrationEventView, Role, UserInfo};
 
+mod calibration;
 mod error;
 pub mod sqlite;
 mod types;
@@ -15,6 +16,7 @@ mod tests;
 
 pub use error::StorageError;
 pub use sqlite::SqliteStorage;
+pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
 
 /// File name of the database inside the data folder.
@@ -81,4 +83,29 @@ pub trait Storage: Send + Sync + 'static {
         instrument: &str,
         limit: u32,
     ) -> Result<Vec<CoefficientSnapshot>, StorageError>;
+
+    /// Stores a new session; refuses a second active one for the same instrument
+    /// ([`StorageError::ActiveCalibration`], naming the active one). Returns its id.
+    async fn create_calibration(&self, record: &CalibrationRecord) -> Result<i64, StorageError>;
+    /// Appends a history entry and rewrites the session's record, atomically.
+    async fn append_calibration_entry(
+        &self,
+        id: i64,
+        entry: &CalibrationEventView,
+        record: &CalibrationRecord,
+    ) -> Result<(), StorageError>;
+    /// Rewrites the session's record (a measurement started, the DAC codes it set).
+    async fn update_calibration(
+        &self,
+        id: i64,
+        record: &CalibrationRecord,
+    ) -> Result<(), StorageError>;
+    async fn get_calibration(&self, id: i64) -> Result<Option<StoredCalibration>, StorageError>;
+    /// Up to `limit` sessions, newest first, without their history.
+    async fn list_calibrations(
+        &self,
+        limit: u32,
+    ) -> Result<Vec<(i64, CalibrationRecord)>, StorageError>;
+    /// The active sessions with their history (to resume them after a restart).
+    async fn active_calibrations(&self) -> Result<Vec<StoredCalibration>, StorageError>;
 }

@@ -18,6 +18,8 @@ pub enum LiveMessage {
     Reference(ReferenceReading),
     /// The instrument's state changed (link, recording, DAC codes, control holder, ...).
     Status(Box<InstrumentStatus>),
+    /// A calibration session changed: an applied event, a check, a busy action's progress.
+    Calibration(Box<super::calibration::CalibrationView>),
     /// This client was too slow: the server dropped its `missed` oldest messages. The others
     /// and the serial link were not slowed down.
     Lagged { missed: u64 },

@@ -2,6 +2,7 @@
 //! sides compile these same definitions, so a field renamed here is renamed everywhere.
 
 pub mod audit;
+pub mod calibration;
 pub mod command;
 pub mod control;
 pub mod health;
@@ -12,6 +13,10 @@ pub mod session;
 pub mod user;
 
 pub use audit::AuditEntry;
+pub use calibration::{
+    BusyView, CalibrationAction, CalibrationEventView, CalibrationStatus, CalibrationSummary,
+    CalibrationView, InstrumentIdentity, StartCalibration,
+};
 pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
 pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};

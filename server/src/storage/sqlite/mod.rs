@@ -9,11 +9,13 @@ use async_trait::async_trait;
 use chrono::TimeDelta;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use taratura_shared::api::{AuditEntry, Role, UserInfo};
+use taratura_shared::api::{AuditEntry, CalibrationEventView, Role, UserInfo};
 
+use super::{CalibrationRecord, StoredCalibration};
 use super::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, Storage, StorageError, UserRecord};
 
 mod audit;
+mod calibrations;
 mod sessions;
 mod snapshots;
 mod users;
@@ -187,5 +189,41 @@ impl Storage for SqliteStorage {
         limit: u32,
     ) -> Result<Vec<CoefficientSnapshot>, StorageError> {
         snapshots::list(&self.pool, instrument, limit).await
+    }
+
+    async fn create_calibration(&self, record: &CalibrationRecord) -> Result<i64, StorageError> {
+        calibrations::create(&self.pool, record).await
+    }
+
+    async fn append_calibration_entry(
+        &self,
+        id: i64,
+        entry: &CalibrationEventView,
+        record: &CalibrationRecord,
+    ) -> Result<(), StorageError> {
+        calibrations::append(&self.pool, id, entry, record).await
+    }
+
+    async fn update_calibration(
+        &self,
+        id: i64,
+        record: &CalibrationRecord,
+    ) -> Result<(), StorageError> {
+        calibrations::update(&self.pool, id, record).await
+    }
+
+    async fn get_calibration(&self, id: i64) -> Result<Option<StoredCalibration>, StorageError> {
+        calibrations::get(&self.pool, id).await
+    }
+
+    async fn list_calibrations(
+        &self,
+        limit: u32,
+    ) -> Result<Vec<(i64, CalibrationRecord)>, StorageError> {
+        calibrations::list(&self.pool, limit).await
+    }
+
+    async fn active_calibrations(&self) -> Result<Vec<StoredCalibration>, StorageError> {
+        calibrations::active(&self.pool).await
     }
 }

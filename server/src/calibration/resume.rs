@@ -1,0 +1,114 @@
+//! After a restart — a crash included — the active sessions come back where their records
+//! left them. The instrument is checked against what the session last set (DAC codes,
+//! acquisition, coefficients) and told again what the step needs; a measurement that was
+//! running starts again from its beginning (it had applied nothing).
+
+use std::sync::Arc;
+
+use taratura_shared::api::{CalibrationAction, InstrumentStatus};
+
+use super::actions::{self, Long, instrument_now};
+use super::ops::dac_words;
+use super::session::ActiveSession;
+use crate::AppState;
+
+/// Loads the active sessions and resumes each in a task of its own.
+pub async fn resume_all(state: &Arc<AppState>) -> anyhow::Result<usize> {
+    let stored = state.storage.active_calibrations().await?;
+    let count = stored.len();
+    for stored in stored {
+        let session = ActiveSession::new(state.clone(), stored);
+        state.calibrations.insert(session.clone());
+        tracing::info!(session = session.id, "resuming a calibration session");
+        tokio::spawn(async move {
+            if let Err(error) = resume(&session).await {
+                tracing::error!(session = session.id, %error, "cannot resume the session");
+                session
+                    .set_last_error(Some(format!("resuming after the restart failed: {error}")))
+                    .await;
+                session.publish().await;
+            }
+        });
+    }
+    Ok(count)
+}
+
+/// Waits for the instrument to stream with known coefficients (the server reads them at
+/// start), then compares and resumes.
+async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
+    let instrument = session.state.instrument()?.clone();
+    let mut status = instrument.status_changes();
+    let ready = |s: &InstrumentStatus| s.recording && s.coefficients.is_some();
+    loop {
+        if ready(&status.borrow_and_update()) {
+            break;
+        }
+        status.changed().await?;
+    }
+    let record = session.record().await;
+    let step = record.procedure.current_step_id();
+    let user = record
+        .pending
+        .as_ref()
+        .map_or(record.operator.clone(), |p| p.user.clone());
+    let now = instrument.status();
+    let mut notes = vec![format!(
+        "the server restarted; the session resumes at '{step}' with every completed step"
+    )];
+    if let Some(held) = now.coefficients {
+        let changes = record.coefficients_now.diff(&held);
+        if !changes.is_empty() {
+            let list: Vec<String> = changes
+                .iter()
+                .map(|c| format!("{} {} → {}", c.key.def_name(), c.old, c.new))
+                .collect();
+            notes.push(format!(
+                "the instrument's coefficients are not those the session left ({}): a write \
+                 will ask for confirm_changed",
+                list.join(", ")
+            ));
+        }
+    }
+    if let (Some(expected), Some(dac)) = (record.expected_dac, now.dac)
+        && expected != dac
+    {
+        notes.push(format!(
+            "the instrument's DAC codes are {}, the session left {}: the step's codes are set again",
+            dac_words(dac),
+            dac_words(expected)
+        ));
+    }
+    let time = instrument_now(session);
+    for note in notes {
+        session.note(&user, time, note, |_| {}).await?;
+    }
+    actions::prepare(session, &user).await?;
+    if let Some(pending) = record.pending {
+        let name = pending.action.name();
+        session
+            .note(
+                &pending.user,
+                instrument_now(session),
+                format!(
+                    "the {name} that was running when the server stopped starts again from its \
+                     beginning"
+                ),
+                |_| {},
+            )
+            .await?;
+        let long = match pending.action {
+            CalibrationAction::Record => Long::Record,
+            CalibrationAction::Null => Long::Null,
+            CalibrationAction::Confirm => Long::Orient,
+            CalibrationAction::Write { confirm_changed } => Long::Write { confirm_changed },
+            other => {
+                tracing::warn!(action = other.name(), "a pending action that cannot be resumed");
+                return Ok(());
+            }
+        };
+        actions::spawn(session, &pending.user, long).await?;
+    } else {
+        session.publish().await;
+    }
+    Ok(())
+}

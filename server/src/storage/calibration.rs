@@ -1,0 +1,54 @@
+//! Calibration sessions as stored: the session's record and its history entries.
+
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use taratura_shared::api::{
+    CalibrationAction, CalibrationEventView, CalibrationStatus, InstrumentIdentity,
+};
+use taratura_shared::coefficients::Coefficients;
+use taratura_shared::procedure::Procedure;
+
+/// Everything about a session except its history: rewritten with every entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationRecord {
+    pub status: CalibrationStatus,
+    pub instrument: InstrumentIdentity,
+    pub operator: String,
+    pub started: DateTime<Utc>,
+    pub finished: Option<DateTime<Utc>>,
+    pub note: Option<String>,
+    /// The procedure with every record so far (resumable from this form).
+    pub procedure: Procedure,
+    /// The instrument's coefficients when the session started.
+    pub coefficients_before: Coefficients,
+    /// The coefficients the instrument holds as far as the session knows (after its writes).
+    pub coefficients_now: Coefficients,
+    /// DAC codes when the session started.
+    pub dac_at_start: [i16; 3],
+    /// Put `dac_at_start` back after done or abort.
+    pub restore_dac: bool,
+    /// The DAC codes the session last set: after a restart, the instrument is checked
+    /// against them and set again if it differs.
+    #[serde(default)]
+    pub expected_dac: Option<[i16; 3]>,
+    /// A long action that was running when this was written: after a crash it is started
+    /// again from its beginning (it applied nothing yet).
+    #[serde(default)]
+    pub pending: Option<PendingAction>,
+}
+
+/// A long action in progress, as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PendingAction {
+    pub action: CalibrationAction,
+    pub user: String,
+    pub started: DateTime<Utc>,
+}
+
+/// A stored session with its history, oldest entry first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredCalibration {
+    pub id: i64,
+    pub record: CalibrationRecord,
+    pub entries: Vec<CalibrationEventView>,
+}

@@ -1,0 +1,171 @@
+//! The `calibrations` and `calibration_entries` tables.
+
+use sqlx::SqlitePool;
+use taratura_shared::api::CalibrationEventView;
+
+use crate::storage::error::is_unique_violation;
+use crate::storage::{CalibrationRecord, StorageError, StoredCalibration};
+
+fn corrupt(id: i64, detail: String) -> StorageError {
+    StorageError::Corrupt {
+        table: "calibrations",
+        key: id.to_string(),
+        detail,
+    }
+}
+
+fn parse_record(id: i64, json: &str) -> Result<CalibrationRecord, StorageError> {
+    serde_json::from_str(json).map_err(|err| corrupt(id, format!("record JSON: {err}")))
+}
+
+pub(super) async fn create(
+    pool: &SqlitePool,
+    record: &CalibrationRecord,
+) -> Result<i64, StorageError> {
+    let json = serde_json::to_string(record)?;
+    let key = record.instrument.key();
+    let inserted = sqlx::query_scalar(
+        "INSERT INTO calibrations (instrument_key, status, operator, started, finished, record_json) \
+         VALUES (?, ?, ?, ?, ?, ?) RETURNING id",
+    )
+    .bind(&key)
+    .bind(record.status.name())
+    .bind(&record.operator)
+    .bind(record.started)
+    .bind(record.finished)
+    .bind(json)
+    .fetch_one(pool)
+    .await;
+    match inserted {
+        Ok(id) => Ok(id),
+        Err(err) if is_unique_violation(&err) => {
+            let active: Option<i64> = sqlx::query_scalar(
+                "SELECT id FROM calibrations WHERE instrument_key = ? AND status = 'active'",
+            )
+            .bind(&key)
+            .fetch_optional(pool)
+            .await?;
+            Err(StorageError::ActiveCalibration {
+                instrument: key,
+                id: active.unwrap_or_default(),
+            })
+        }
+        Err(err) => Err(err.into()),
+    }
+}
+
+/// Appends `entry` and rewrites the record, in one transaction: both or neither.
+pub(super) async fn append(
+    pool: &SqlitePool,
+    id: i64,
+    entry: &CalibrationEventView,
+    record: &CalibrationRecord,
+) -> Result<(), StorageError> {
+    let entry_json = serde_json::to_string(entry)?;
+    let procedure_json = serde_json::to_string(&record.procedure)?;
+    let mut tx = pool.begin().await?;
+    write_record(&mut tx, id, record).await?;
+    sqlx::query(
+        "INSERT INTO calibration_entries (calibration_id, seq, time, user_name, entry_json, procedure_json) \
+         VALUES (?, (SELECT COALESCE(MAX(seq), 0) + 1 FROM calibration_entries WHERE calibration_id = ?), ?, ?, ?, ?)",
+    )
+    .bind(id)
+    .bind(id)
+    .bind(entry.time)
+    .bind(&entry.user)
+    .bind(entry_json)
+    .bind(procedure_json)
+    .execute(&mut *tx)
+    .await?;
+    tx.commit().await?;
+    Ok(())
+}
+
+pub(super) async fn update(
+    pool: &SqlitePool,
+    id: i64,
+    record: &CalibrationRecord,
+) -> Result<(), StorageError> {
+    let mut tx = pool.begin().await?;
+    write_record(&mut tx, id, record).await?;
+    tx.commit().await?;
+    Ok(())
+}
+
+async fn write_record(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    id: i64,
+    record: &CalibrationRecord,
+) -> Result<(), StorageError> {
+    let json = serde_json::to_string(record)?;
+    let done = sqlx::query(
+        "UPDATE calibrations SET status = ?, finished = ?, record_json = ? WHERE id = ?",
+    )
+    .bind(record.status.name())
+    .bind(record.finished)
+    .bind(json)
+    .bind(id)
+    .execute(&mut **tx)
+    .await?;
+    if done.rows_affected() == 0 {
+        return Err(StorageError::UnknownCalibration(id));
+    }
+    Ok(())
+}
+
+pub(super) async fn get(pool: &SqlitePool, id: i64) -> Result<Option<StoredCalibration>, StorageError> {
+    let json: Option<String> = sqlx::query_scalar("SELECT record_json FROM calibrations WHERE id = ?")
+        .bind(id)
+        .fetch_optional(pool)
+        .await?;
+    let Some(json) = json else {
+        return Ok(None);
+    };
+    let record = parse_record(id, &json)?;
+    let rows: Vec<(i64, String)> = sqlx::query_as(
+        "SELECT seq, entry_json FROM calibration_entries WHERE calibration_id = ? ORDER BY seq",
+    )
+    .bind(id)
+    .fetch_all(pool)
+    .await?;
+    let entries = rows
+        .into_iter()
+        .map(|(seq, json)| {
+            serde_json::from_str(&json)
+                .map_err(|err| corrupt(id, format!("entry {seq} JSON: {err}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(StoredCalibration {
+        id,
+        record,
+        entries,
+    }))
+}
+
+pub(super) async fn list(
+    pool: &SqlitePool,
+    limit: u32,
+) -> Result<Vec<(i64, CalibrationRecord)>, StorageError> {
+    let rows: Vec<(i64, String)> =
+        sqlx::query_as("SELECT id, record_json FROM calibrations ORDER BY id DESC LIMIT ?")
+            .bind(i64::from(limit))
+            .fetch_all(pool)
+            .await?;
+    rows.into_iter()
+        .map(|(id, json)| Ok((id, parse_record(id, &json)?)))
+        .collect()
+}
+
+pub(super) async fn active(pool: &SqlitePool) -> Result<Vec<StoredCalibration>, StorageError> {
+    let ids: Vec<i64> =
+        sqlx::query_scalar("SELECT id FROM calibrations WHERE status = 'active' ORDER BY id")
+            .fetch_all(pool)
+            .await?;
+    let mut out = Vec::new();
+    for id in ids {
+        if let Some(stored) = get(pool, id).await? {
+            out.push(stored);
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,276 @@
+//! A calibration session hosted by the server: what starts one, what an operator asks of it,
+//! and the view every browser and script receives (`GET /api/calibrations/{id}` and the
+//! `{"type": "calibration", …}` live message).
+//!
+//! The names here are a contract: scripts and other observatories' tools call them.
+
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+
+use crate::Axis;
+use crate::coefficients::Coefficients;
+use crate::procedure::{
+    Event, Outcome, PreconditionStatus, ProcedureResults, SiteDifference, Step, StepId,
+};
+
+/// Where a session stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CalibrationStatus {
+    Active,
+    Done,
+    Aborted,
+}
+
+impl CalibrationStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            CalibrationStatus::Active => "active",
+            CalibrationStatus::Done => "done",
+            CalibrationStatus::Aborted => "aborted",
+        }
+    }
+
+    /// Parses [`CalibrationStatus::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "active" => Some(CalibrationStatus::Active),
+            "done" => Some(CalibrationStatus::Done),
+            "aborted" => Some(CalibrationStatus::Aborted),
+            _ => None,
+        }
+    }
+}
+
+/// The instrument a session calibrates, as the instrument itself reported it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InstrumentIdentity {
+    /// `"LEMI-025"`.
+    pub model: String,
+    /// The serial-number byte of the configuration answer (0x30).
+    pub serial_number: Option<u8>,
+    /// The station number in the data frames.
+    pub station: Option<u8>,
+    /// The serial port (or the simulator's pty) it was reached on.
+    pub port: String,
+}
+
+impl InstrumentIdentity {
+    /// The key under which one instrument's sessions are kept: at most one active per key.
+    pub fn key(&self) -> String {
+        match (self.serial_number, self.station) {
+            (Some(serial), Some(station)) => format!("LEMI-025 #{serial} station {station}"),
+            (Some(serial), None) => format!("LEMI-025 #{serial}"),
+            (None, Some(station)) => format!("LEMI-025 station {station}"),
+            (None, None) => format!("LEMI-025 on {}", self.port),
+        }
+    }
+}
+
+/// Partial tolerances: every key optional, the rest the report's defaults.
+pub type PartialTolerances = serde_json::Map<String, serde_json::Value>;
+
+/// `POST /api/calibrations` body; every key is optional.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartCalibration {
+    #[serde(default)]
+    pub note: Option<String>,
+    /// Keys of [`crate::settings::Tolerances`]; a missing key keeps its default.
+    #[serde(default)]
+    pub tolerances: Option<PartialTolerances>,
+    #[serde(default)]
+    pub site_difference: Option<SiteDifference>,
+    /// Axes of part 1, in order (default Z, X, Y).
+    #[serde(default)]
+    pub k1_axes: Option<Vec<Axis>>,
+    /// Axes of part 2, in order (default X, Y, Z).
+    #[serde(default)]
+    pub k2_axes: Option<Vec<Axis>>,
+    /// Plan part 3 (default true; it can be skipped).
+    #[serde(default)]
+    pub comparison: Option<bool>,
+    /// Start with the storm check on recent reference data (default true).
+    #[serde(default)]
+    pub check_field_before_start: Option<bool>,
+    /// After `done` or `abort`, put back the DAC codes the instrument had at the start
+    /// (default true).
+    #[serde(default)]
+    pub restore_dac: Option<bool>,
+}
+
+/// `POST /api/calibrations/{id}/actions` body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "action", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CalibrationAction {
+    /// `align`, `k2_orient`: the sensor is mounted as asked.
+    Confirm,
+    /// `null`: the one-step null of the step's axis.
+    Null,
+    /// `field_stability`, `null`, `reference_field`, `k2_baseline`, `k2_measure`: measure.
+    Record,
+    /// `write_k1`, `write_k2`: write what this procedure computed.
+    Write {
+        /// Write even though the instrument's set changed since the session read it.
+        #[serde(default)]
+        confirm_changed: bool,
+    },
+    /// `comparison`: leave part 3 out.
+    Skip,
+    /// Go back to `step` and measure it again.
+    Remeasure { step: StepId },
+    /// Stop the session.
+    Abort {
+        #[serde(default)]
+        reason: Option<String>,
+    },
+}
+
+impl CalibrationAction {
+    /// The action's name, as in the JSON.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CalibrationAction::Confirm => "confirm",
+            CalibrationAction::Null => "null",
+            CalibrationAction::Record => "record",
+            CalibrationAction::Write { .. } => "write",
+            CalibrationAction::Skip => "skip",
+            CalibrationAction::Remeasure { .. } => "remeasure",
+            CalibrationAction::Abort { .. } => "abort",
+        }
+    }
+}
+
+/// A long action in progress (a reading window, a K sequence, a write).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BusyView {
+    /// `"record"`, `"null"`, `"write"`, `"confirm"`.
+    pub action: String,
+    /// What it is doing now, in words (e.g. "settling after DAC+ of X").
+    pub phase: String,
+    /// 0 … 1 over the whole action.
+    pub progress: f64,
+    /// Seconds of instrument time still to go (settling, window, reference data).
+    pub remaining_s: f64,
+    /// Seconds of settling still to wait in the current phase (0 once averaging).
+    #[serde(default)]
+    pub settling_remaining_s: f64,
+    /// Who started it.
+    pub user: String,
+    pub started: DateTime<Utc>,
+}
+
+/// One entry of a session's history: an applied procedure event, or something the server did
+/// or found on its own (DACs zeroed or restored, a restart, an instrument not as left).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationEventView {
+    pub time: DateTime<Utc>,
+    pub user: String,
+    /// The shared procedure event; `null` for a server note.
+    pub event: Option<Event>,
+    /// What applying it did; `null` for a note.
+    pub outcome: Option<Outcome>,
+    /// The server's words, for notes (and for events that need explaining).
+    #[serde(default)]
+    pub note: Option<String>,
+}
+
+/// The session view.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationView {
+    pub id: i64,
+    pub status: CalibrationStatus,
+    pub instrument: InstrumentIdentity,
+    pub operator: String,
+    pub started: DateTime<Utc>,
+    pub finished: Option<DateTime<Utc>>,
+    pub note: Option<String>,
+    pub step: Step,
+    /// The current step's preconditions on the latest observation (live green/red list).
+    pub checks: Vec<PreconditionStatus>,
+    pub results: ProcedureResults,
+    pub busy: Option<BusyView>,
+    /// The last failure of an action (shown beside the button that failed), if any.
+    #[serde(default)]
+    pub last_error: Option<String>,
+    /// The instrument's coefficients when the session started.
+    pub coefficients_before: Coefficients,
+    /// The instrument's coefficients as the session last knew them (after its writes).
+    pub coefficients_now: Coefficients,
+    /// DAC codes at the start (restored at the end when `restore_dac`).
+    pub dac_at_start: [i16; 3],
+    pub restore_dac: bool,
+    pub events: Vec<CalibrationEventView>,
+}
+
+/// One line of `GET /api/calibrations` (newest first).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSummary {
+    pub id: i64,
+    pub status: CalibrationStatus,
+    pub instrument: InstrumentIdentity,
+    pub operator: String,
+    pub started: DateTime<Utc>,
+    pub finished: Option<DateTime<Utc>>,
+    /// The step it is at (or ended at).
+    pub step: StepId,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn actions_are_tagged_by_name_and_refuse_unknown_keys() {
+        let a: CalibrationAction =
+            serde_json::from_str(r#"{"action":"write","confirm_changed":true}"#).expect("write");
+        assert_eq!(
+            a,
+            CalibrationAction::Write {
+                confirm_changed: true
+            }
+        );
+        let r: CalibrationAction = serde_json::from_str(
+            r#"{"action":"remeasure","step":{"step":"null","axis":"z","position":"parallel"}}"#,
+        )
+        .expect("remeasure");
+        assert_eq!(r.name(), "remeasure");
+        assert!(serde_json::from_str::<CalibrationAction>(r#"{"action":"fly"}"#).is_err());
+        assert!(
+            serde_json::from_str::<CalibrationAction>(r#"{"action":"null","axis":"x"}"#).is_err()
+        );
+        let abort: CalibrationAction = serde_json::from_str(r#"{"action":"abort"}"#).expect("abort");
+        assert_eq!(abort, CalibrationAction::Abort { reason: None });
+    }
+
+    #[test]
+    fn a_start_body_may_be_empty_and_names_every_key() {
+        let s: StartCalibration = serde_json::from_str("{}").expect("empty body");
+        assert_eq!(s, StartCalibration::default());
+        let s: StartCalibration = serde_json::from_str(
+            r#"{"note":"n","tolerances":{"k_tolerance":0.0002},"site_difference":{"delta_f_nt":1.5,"u_nt":0.2},
+                "k1_axes":["z","x","y"],"k2_axes":["x"],"comparison":false,"check_field_before_start":false}"#,
+        )
+        .expect("full body");
+        assert_eq!(s.k2_axes, Some(vec![Axis::X]));
+        assert!(serde_json::from_str::<StartCalibration>(r#"{"notes":"typo"}"#).is_err());
+    }
+
+    #[test]
+    fn instrument_keys_use_what_the_instrument_said() {
+        let id = InstrumentIdentity {
+            model: "LEMI-025".into(),
+            serial_number: Some(25),
+            station: Some(3),
+            port: "/dev/ttyUSB0".into(),
+        };
+        assert_eq!(id.key(), "LEMI-025 #25 station 3");
+        for status in [
+            CalibrationStatus::Active,
+            CalibrationStatus::Done,
+            CalibrationStatus::Aborted,
+        ] {
+            assert_eq!(CalibrationStatus::from_name(status.name()), Some(status));
+        }
+    }
+}
