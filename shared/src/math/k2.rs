@@ -35,6 +35,7 @@
 use nalgebra::{Matrix3x2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::drift::{K2DriftCorrection, K2DriftWindows, k2_drift_correction};
 use super::null::{check_dac, check_reading, predicted_reading};
 use super::window::WindowStats;
 use super::{MathError, finite, non_negative, non_zero};
@@ -222,35 +223,51 @@ pub struct K2IterationInput {
     pub dac0: i32,
     pub dac_plus: i32,
     pub dac_minus: i32,
-    /// Reading window at DAC0, if measured (needed for the 45° line).
+    /// Reading window at DAC0, if measured (needed for the 45° line without drift windows).
     pub b0: Option<WindowStats>,
     /// Settled reading windows at DAC+ and DAC−.
     pub b_plus: WindowStats,
     pub b_minus: WindowStats,
     /// |K − 1| tolerance.
     pub k_tolerance: f64,
+    /// The DAC0 windows before, between and after B+ and B−: K is then drift-corrected.
+    #[serde(default)]
+    pub drift: Option<K2DriftWindows>,
 }
 
 /// The record of one K measurement of an axis.
+///
+/// Records stored before drift correction existed read with `k_plain = k` and no `drift`:
+/// their K was the plain one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "StoredK2Iteration")]
 pub struct K2Iteration {
     pub iteration: u32,
     pub k1_nt_per_code: f64,
     pub dac0: i32,
     pub dac_plus: i32,
     pub dac_minus: i32,
+    /// The round's baseline window at DAC0 (the 45° line's DAC0 point when there is no drift
+    /// correction; with it, the line uses `drift.windows.between`).
     pub b0: Option<WindowStats>,
     pub b_plus: WindowStats,
     pub b_minus: WindowStats,
     /// The fictitious fields `K1·(DAC± − DAC0)` (nT).
     pub field_plus_nt: f64,
     pub field_minus_nt: f64,
-    /// The signed K.
+    /// The signed K that is used: drift-corrected when `drift` is present, else `k_plain`.
     pub k: f64,
-    /// Standard uncertainty of K from the standard errors of the B± windows (absent when a
-    /// window has a single sample).
+    /// The report's signed K from B+ and B− alone, without drift correction.
+    pub k_plain: f64,
+    /// The drift correction, when the DAC0 windows around B± were measured.
+    pub drift: Option<K2DriftCorrection>,
+    /// Standard uncertainty of `k` from the standard errors of the window means, taken as
+    /// independent: B+ and B−, and with drift correction the three DAC0 windows weighted as
+    /// they enter `drift+ − drift−`. Not counted: window times (taken as exact), drift that is
+    /// not linear between the windows, reading resolution. Absent when a window it needs has a
+    /// single sample.
     pub k_uncertainty: Option<f64>,
-    /// The report's `2|Field+|/(B+ − B−)`, shown beside K (wrong sign when K1 < 0).
+    /// The report's `2|Field+|/(B+ − B−)`, shown beside K (wrong sign when K1 < 0; plain B±).
     pub k_report_form: f64,
     pub k2_old: f64,
     /// `K2_old·K`.
@@ -258,36 +275,84 @@ pub struct K2Iteration {
     /// `|K − 1| ≤ k_tolerance`.
     pub within_tolerance: bool,
     pub k_tolerance: f64,
-    /// The 45° line, when B0 was measured.
+    /// The 45° line, when B0 was measured (drift-corrected points when `drift` is present).
     pub line: Option<ThreePointLine>,
 }
 
-/// K, K2_new and the 45° line of one measurement.
+/// [`K2Iteration`] as stored, with the fields added for drift correction optional.
+#[derive(Deserialize)]
+struct StoredK2Iteration {
+    iteration: u32,
+    k1_nt_per_code: f64,
+    dac0: i32,
+    dac_plus: i32,
+    dac_minus: i32,
+    b0: Option<WindowStats>,
+    b_plus: WindowStats,
+    b_minus: WindowStats,
+    field_plus_nt: f64,
+    field_minus_nt: f64,
+    k: f64,
+    #[serde(default)]
+    k_plain: Option<f64>,
+    #[serde(default)]
+    drift: Option<K2DriftCorrection>,
+    k_uncertainty: Option<f64>,
+    k_report_form: f64,
+    k2_old: f64,
+    k2_new: f64,
+    within_tolerance: bool,
+    k_tolerance: f64,
+    line: Option<ThreePointLine>,
+}
+
+impl From<StoredK2Iteration> for K2Iteration {
+    fn from(s: StoredK2Iteration) -> Self {
+        K2Iteration {
+            iteration: s.iteration,
+            k1_nt_per_code: s.k1_nt_per_code,
+            dac0: s.dac0,
+            dac_plus: s.dac_plus,
+            dac_minus: s.dac_minus,
+            b0: s.b0,
+            b_plus: s.b_plus,
+            b_minus: s.b_minus,
+            field_plus_nt: s.field_plus_nt,
+            field_minus_nt: s.field_minus_nt,
+            k: s.k,
+            // Before drift correction the K recorded was the plain one.
+            k_plain: s.k_plain.unwrap_or(s.k),
+            drift: s.drift,
+            k_uncertainty: s.k_uncertainty,
+            k_report_form: s.k_report_form,
+            k2_old: s.k2_old,
+            k2_new: s.k2_new,
+            within_tolerance: s.within_tolerance,
+            k_tolerance: s.k_tolerance,
+            line: s.line,
+        }
+    }
+}
+
+/// K (drift-corrected when the DAC0 windows are given), K2_new and the 45° line of one
+/// measurement.
 pub fn k2_iteration(input: K2IterationInput) -> Result<K2Iteration, MathError> {
     let tolerance = non_negative("K tolerance", input.k_tolerance)?;
     let k1 = input.k1_nt_per_code;
     let bp = input.b_plus.mean_nt;
     let bm = input.b_minus.mean_nt;
-    let k = k_signed(k1, input.dac_plus, input.dac_minus, bp, bm)?;
+    let k_plain = k_signed(k1, input.dac_plus, input.dac_minus, bp, bm)?;
     // For the report's form the step is the DAC+ side's.
     let k_report = k_report_form(k1, input.dac_plus - input.dac0, bp, bm)?;
-    let k2_new = k2_new(input.k2_old, k)?;
-    // K ∝ 1/(B+ − B−): relative uncertainty of K is that of the difference.
-    let k_uncertainty = match (
-        input.b_plus.standard_error_nt(),
-        input.b_minus.standard_error_nt(),
-    ) {
-        (Some(sp), Some(sm)) => Some(k.abs() * (sp * sp + sm * sm).sqrt() / (bp - bm).abs()),
-        _ => None,
-    };
-    let line = match &input.b0 {
-        Some(b0) => Some(three_point_line(
-            k1,
-            [input.dac_minus, input.dac0, input.dac_plus],
-            [bm, b0.mean_nt, bp],
-        )?),
+    let drift = match &input.drift {
+        Some(windows) => Some(k2_drift_correction(windows, &input.b_plus, &input.b_minus)?),
         None => None,
     };
+    let (k, k_uncertainty, line) = match &drift {
+        Some(correction) => corrected_k(&input, correction)?,
+        None => plain_k(&input, k_plain)?,
+    };
+    let k2_new = k2_new(input.k2_old, k)?;
     Ok(K2Iteration {
         iteration: input.iteration,
         k1_nt_per_code: k1,
@@ -300,6 +365,8 @@ pub fn k2_iteration(input: K2IterationInput) -> Result<K2Iteration, MathError> {
         b_plus: input.b_plus,
         b_minus: input.b_minus,
         k,
+        k_plain,
+        drift,
         k_uncertainty,
         k_report_form: k_report,
         k2_old: input.k2_old,
@@ -308,6 +375,65 @@ pub fn k2_iteration(input: K2IterationInput) -> Result<K2Iteration, MathError> {
         k_tolerance: tolerance,
         line,
     })
+}
+
+/// K, its uncertainty and the 45° line.
+type KWithLine = (f64, Option<f64>, Option<ThreePointLine>);
+
+/// Without drift windows: K from B± as measured, the line through the round's baseline.
+fn plain_k(input: &K2IterationInput, k: f64) -> Result<KWithLine, MathError> {
+    let bp = input.b_plus.mean_nt;
+    let bm = input.b_minus.mean_nt;
+    // K ∝ 1/(B+ − B−): relative uncertainty of K is that of the difference.
+    let k_uncertainty = match (
+        input.b_plus.standard_error_nt(),
+        input.b_minus.standard_error_nt(),
+    ) {
+        (Some(sp), Some(sm)) => Some(k.abs() * (sp * sp + sm * sm).sqrt() / (bp - bm).abs()),
+        _ => None,
+    };
+    let line = match &input.b0 {
+        Some(b0) => Some(three_point_line(
+            input.k1_nt_per_code,
+            [input.dac_minus, input.dac0, input.dac_plus],
+            [bm, b0.mean_nt, bp],
+        )?),
+        None => None,
+    };
+    Ok((k, k_uncertainty, line))
+}
+
+/// With drift windows: K from B±', the line through the corrected points with the `between`
+/// window as DAC0 (its mean is the reference baseline, so y = 0 there).
+fn corrected_k(
+    input: &K2IterationInput,
+    correction: &K2DriftCorrection,
+) -> Result<KWithLine, MathError> {
+    let (bp, bm) = (correction.b_plus_nt, correction.b_minus_nt);
+    let k = k_signed(
+        input.k1_nt_per_code,
+        input.dac_plus,
+        input.dac_minus,
+        bp,
+        bm,
+    )?;
+    // K ∝ 1/(B+' − B−') with B+' − B−' = B+ − B− − (drift+ − drift−): add the baseline term.
+    let k_uncertainty = match (
+        input.b_plus.standard_error_nt(),
+        input.b_minus.standard_error_nt(),
+        correction.drift_difference_uncertainty_nt(),
+    ) {
+        (Some(sp), Some(sm), Some(sd)) => {
+            Some(k.abs() * (sp * sp + sm * sm + sd * sd).sqrt() / (bp - bm).abs())
+        }
+        _ => None,
+    };
+    let line = three_point_line(
+        input.k1_nt_per_code,
+        [input.dac_minus, input.dac0, input.dac_plus],
+        [bm, correction.reference_nt, bp],
+    )?;
+    Ok((k, k_uncertainty, Some(line)))
 }
 
 #[cfg(test)]
@@ -361,6 +487,7 @@ mod tests {
             b_plus: window(axis.reading(plan.dac_plus, k2_stored), 0.01, 60),
             b_minus: window(axis.reading(plan.dac_minus, k2_stored), 0.01, 60),
             k_tolerance: 5e-4,
+            drift: None,
         })
         .expect("valid measurement")
     }
@@ -529,6 +656,7 @@ mod tests {
             b_plus: window(3400.0, 0.03, 100),
             b_minus: window(-3400.0, 0.04, 100),
             k_tolerance: 5e-4,
+            drift: None,
         })
         .expect("valid");
         assert_eq!(it.k, 1.0);

@@ -2,12 +2,15 @@
 //!
 //! One file per idea: [`k1`] the parallel/antiparallel DAC slope and its uncertainty, [`null`]
 //! the one-step null, [`window`] reading and reference-field windows, [`k2`] the ADC slope
-//! transferred from K1.
+//! transferred from K1, [`drift`] the drift correction of a K measurement.
 
+pub mod drift;
 pub mod k1;
 pub mod k2;
 pub mod null;
 pub mod window;
+
+pub use drift::{K2DriftCorrection, K2DriftWindows};
 
 use chrono::{DateTime, Utc};
 use thiserror::Error;
@@ -74,6 +77,17 @@ pub enum MathError {
     TimeOutOfRange { name: &'static str, seconds: f64 },
     #[error("the least-squares line through the three K2 points is singular (all x equal)")]
     SingularFit,
+    #[error(
+        "the K measurement windows are out of order: the {earlier} (last sample {earlier_last}) \
+         must end before the {later} starts (first sample {later_first}); the sequence is \
+         DAC0 before, DAC+, DAC0 between, DAC−, DAC0 after"
+    )]
+    WindowsOutOfOrder {
+        earlier: &'static str,
+        later: &'static str,
+        earlier_last: DateTime<Utc>,
+        later_first: DateTime<Utc>,
+    },
 }
 
 pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, MathError> {

@@ -9,6 +9,7 @@ use super::precondition::PreconditionStatus;
 use super::step::{Position, StepId};
 use crate::Axis;
 use crate::comparison::ComparisonReport;
+use crate::math::drift::K2DriftWindows;
 use crate::math::null::NullStep;
 use crate::math::window::{Sample, WindowStats};
 
@@ -65,7 +66,9 @@ pub enum Event {
         dac: [i32; 3],
         readings: [WindowStats; 3],
     },
-    /// One K measurement of `axis`: the codes sent and the settled windows B+ and B−.
+    /// One K measurement of `axis`: the codes sent and the settled windows B+ and B−; with
+    /// `drift`, the DAC0 windows of a `DAC0 → DAC+ → DAC0 → DAC− → DAC0` run, and K is then
+    /// drift-corrected ([`crate::math::drift`]).
     K2IterationMeasured {
         axis: Axis,
         time: DateTime<Utc>,
@@ -73,6 +76,8 @@ pub enum Event {
         dac_minus: i32,
         b_plus: WindowStats,
         b_minus: WindowStats,
+        #[serde(default)]
+        drift: Option<K2DriftWindows>,
     },
     /// The K2 values now in the instrument.
     K2Written {

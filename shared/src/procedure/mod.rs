@@ -211,9 +211,15 @@ impl Procedure {
                             dac_minus,
                             b_plus,
                             b_minus,
+                            drift,
                         },
                     ) => self.k2_measure(
-                        axis, iteration, measured, dac_plus, dac_minus, b_plus, b_minus,
+                        axis,
+                        iteration,
+                        measured,
+                        [dac_plus, dac_minus],
+                        [b_plus, b_minus],
+                        drift,
                     )?,
                     (StepId::WriteK2 { iteration }, Event::K2Written { time, k2 }) => {
                         self.write_k2(iteration, time, k2)?

@@ -8,6 +8,7 @@ use super::record::{CoefficientWrite, ConfirmRecord, K2BaselineRecord, K2Round};
 use super::round_index;
 use super::{Confirmation, InputKind, PerAxis, Procedure, ProcedureError, StepDirection, StepId};
 use crate::Axis;
+use crate::math::drift::K2DriftWindows;
 use crate::math::k2::{K2IterationInput, k2_iteration, k2_step_plan};
 use crate::math::window::WindowStats;
 
@@ -95,16 +96,16 @@ impl Procedure {
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Records a K measurement: `[DAC+, DAC−]`, the windows `[B+, B−]`, and the DAC0 windows
+    /// around them when the run was `DAC0 → DAC+ → DAC0 → DAC− → DAC0`.
     pub(super) fn k2_measure(
         &mut self,
         axis: Axis,
         iteration: u32,
         measured: Axis,
-        dac_plus: i32,
-        dac_minus: i32,
-        b_plus: WindowStats,
-        b_minus: WindowStats,
+        [dac_plus, dac_minus]: [i32; 2],
+        [b_plus, b_minus]: [WindowStats; 2],
+        drift: Option<K2DriftWindows>,
     ) -> Result<(), ProcedureError> {
         let step = StepId::K2Measure { axis, iteration };
         if measured != axis {
@@ -140,7 +141,8 @@ impl Procedure {
                     .status((i64::from(code) - expected).abs() as f64, 0.0),
             );
         }
-        for window in [&b_plus, &b_minus] {
+        let baselines = drift.iter().flat_map(|d| [&d.before, &d.between, &d.after]);
+        for window in [&b_plus, &b_minus].into_iter().chain(baselines) {
             let largest = window.min_nt.abs().max(window.max_nt.abs());
             statuses.push(
                 Precondition::InMeasuringRange { axis }.status(largest, t.measuring_range_nt),
@@ -158,6 +160,7 @@ impl Procedure {
             b_plus,
             b_minus,
             k_tolerance: t.k_tolerance,
+            drift,
         })
         .map_err(math(step))?;
         if let Some(round) = self.k2_rounds.get_mut(round_index(iteration)) {

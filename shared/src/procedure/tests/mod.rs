@@ -586,6 +586,7 @@ fn part2_measurement_checks_codes_axis_and_range() {
         dac_minus: plan.dac_minus,
         b_plus,
         b_minus: window(-3600.0),
+        drift: None,
     };
     let s = failed_one(refused(
         &mut p,

@@ -368,6 +368,7 @@ pub fn do_step(p: &mut Procedure, sim: &mut Sim) -> Outcome {
                 dac_minus: plan.dac_minus,
                 b_plus: plus[axis.index()].clone(),
                 b_minus: minus[axis.index()].clone(),
+                drift: None,
             })
             .expect("K measured")
         }
