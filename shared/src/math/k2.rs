@@ -678,4 +678,292 @@ mod tests {
         assert!(within_tolerance(0.9996, 5e-4));
         assert!(!within_tolerance(1.000_6, 5e-4));
     }
+
+    /// The DAC0 → DAC+ → DAC0 → DAC− → DAC0 run: each window 60 s after a 10 s settling, in
+    /// that order, the window starts (s) of the five.
+    const EVEN_STARTS: [i64; 5] = [10, 80, 150, 220, 290];
+
+    fn window_at(value_nt: f64, start_s: i64) -> WindowStats {
+        let first = DateTime::from_timestamp(1_426_000_000 + start_s, 0).expect("valid time");
+        WindowStats {
+            count: 60,
+            mean_nt: value_nt,
+            std_dev_nt: Some(0.01),
+            min_nt: value_nt,
+            max_nt: value_nt,
+            first,
+            last: first + chrono::TimeDelta::seconds(59),
+        }
+    }
+
+    /// Midpoint (s) of the window starting at `start_s`.
+    fn mid(start_s: i64) -> f64 {
+        start_s as f64 + 29.5
+    }
+
+    /// A calibrated-K1 axis whose K2 is 3e-4 off (K = 1.0003), K1z negative.
+    fn z_axis() -> (Axis, f64) {
+        let k2_stored = 9.487_177_885_603_16e-5;
+        let axis = Axis {
+            b_axis_nt: 42_100.0,
+            k1_true: -2.149_644_613_265_99,
+            k2_true: k2_stored * 1.0003,
+        };
+        (axis, k2_stored)
+    }
+
+    /// One K measurement with the field along the axis drifting by `drift(t)` nT; a window
+    /// mean is the reading at its midpoint (exact for a linear drift; for a quadratic one the
+    /// averaging adds the same offset to every window, which cancels).
+    fn measure_drifting(
+        axis: &Axis,
+        k2_stored: f64,
+        starts: [i64; 5],
+        drift: impl Fn(f64) -> f64,
+        with_windows: bool,
+    ) -> K2Iteration {
+        let dac0 = axis.dac0();
+        let (dac_plus, dac_minus) = (dac0 + 1700, dac0 - 1700);
+        let scale = k2_stored / axis.k2_true;
+        let at = |dac: i32, start: i64| {
+            window_at(
+                axis.reading(dac, k2_stored) + drift(mid(start)) * scale,
+                start,
+            )
+        };
+        let [before, plus, between, minus, after] = starts;
+        k2_iteration(K2IterationInput {
+            iteration: 1,
+            k1_nt_per_code: axis.k1_true,
+            k2_old: k2_stored,
+            dac0,
+            dac_plus,
+            dac_minus,
+            b0: Some(at(dac0, 0)),
+            b_plus: at(dac_plus, plus),
+            b_minus: at(dac_minus, minus),
+            k_tolerance: 5e-4,
+            drift: with_windows.then(|| K2DriftWindows {
+                before: at(dac0, before),
+                between: at(dac0, between),
+                after: at(dac0, after),
+            }),
+        })
+        .expect("valid measurement")
+    }
+
+    /// The plain K the model predicts when the field changes by `delta_nt` from B+ to B−.
+    fn plain_k_with_drift(axis: &Axis, k2_stored: f64, delta_nt: f64) -> f64 {
+        let scale = k2_stored / axis.k2_true;
+        let true_difference = axis.k1_true * 3400.0 * scale;
+        axis.k1_true * 3400.0 / (true_difference - delta_nt * scale)
+    }
+
+    fn ppm(got: f64, want: f64) -> f64 {
+        (got - want) / want * 1e6
+    }
+
+    #[test]
+    fn linear_drift_of_0_3_nt_is_removed_from_k() {
+        let (axis, k2_stored) = z_axis();
+        // 0.3 nT from the first to the last DAC0 window (280 s): 0.15 nT from B+ to B−.
+        let rate = 0.3 / 280.0;
+        let it = measure_drifting(&axis, k2_stored, EVEN_STARTS, |t| rate * t, true);
+        let truth = 1.0003;
+        let expected_plain = plain_k_with_drift(&axis, k2_stored, 0.15);
+        assert!((it.k_plain - expected_plain).abs() < 1e-12 * truth);
+        // B+ − B− ≈ −7309 nT grows by 0.15 nT in size: K drops by ≈ 20.5 ppm.
+        let off = ppm(it.k_plain, truth);
+        assert!((-21.0..-20.0).contains(&off), "plain K off by {off} ppm");
+        assert!(ppm(it.k, truth).abs() < 1.0, "corrected K {}", it.k);
+        assert!((it.k2_new - axis.k2_true).abs() / axis.k2_true < 1e-6);
+        let c = it.drift.as_ref().expect("drift windows given");
+        let scale = k2_stored / axis.k2_true;
+        assert!((c.drift_plus_nt + 0.075 * scale).abs() < 1e-9);
+        assert!((c.drift_minus_nt - 0.075 * scale).abs() < 1e-9);
+        assert!(c.baseline_curvature_nt.abs() < 1e-9);
+        // The corrected points lie on a line through the origin.
+        let line = it.line.expect("line");
+        assert!(line.intercept_nt.abs() < 1e-9);
+        assert!(line.residuals_nt.iter().all(|r| r.abs() < 1e-9));
+        assert!((line.slope - 1.0 / it.k).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quadratic_drift_leaves_the_interpolation_error_difference_and_shows_in_the_line() {
+        let (axis, k2_stored) = z_axis();
+        let scale = k2_stored / axis.k2_true;
+        let truth = 1.0003;
+        // Curvature: 0.3 nT at the last window, rising from 0 at the first.
+        let t0 = mid(EVEN_STARTS[0]);
+        let c = 0.3 / 280f64.powi(2);
+        let drift = |t: f64| c * (t - t0).powi(2);
+        let it = measure_drifting(&axis, k2_stored, EVEN_STARTS, drift, true);
+        // Plain: the field changes by d(t−) − d(t+) = c·(210² − 70²) = 0.15 nT.
+        let expected_plain = plain_k_with_drift(&axis, k2_stored, c * (210f64.powi(2) - 4900.0));
+        assert!((it.k_plain - expected_plain).abs() < 1e-12);
+        assert!(ppm(it.k_plain, truth) < -20.0);
+        // Evenly spaced windows: the chord errors at t± are equal (c·70²) and cancel in K.
+        assert!(ppm(it.k, truth).abs() < 1.0, "corrected K {}", it.k);
+        // Their sum shows: intercept −2·c·70²/3, and the between window lies c·(2·70)² below
+        // the before–after chord.
+        let e = c * 4900.0 * scale;
+        let line = it.line.expect("line");
+        assert!((line.intercept_nt + 2.0 * e / 3.0).abs() < 1e-9, "{line:?}");
+        let curvature = it.drift.expect("drift").baseline_curvature_nt;
+        assert!((curvature + 4.0 * e).abs() < 1e-9, "curvature {curvature}");
+
+        // Uneven spacing (a longer wait before B−): the chord errors c·(t − a)(b − t) differ,
+        // and their difference stays in K.
+        let starts = [10, 80, 150, 250, 320];
+        let it = measure_drifting(&axis, k2_stored, starts, drift, true);
+        let [tb, tp, tm, tn, ta] = starts.map(mid);
+        let e_plus = c * (tp - tb) * (tm - tp);
+        let e_minus = c * (tn - tm) * (ta - tn);
+        let true_difference = axis.k1_true * 3400.0 * scale;
+        let expected = axis.k1_true * 3400.0 / (true_difference - (e_plus - e_minus) * scale);
+        assert!((it.k - expected).abs() < 1e-12, "K {} vs {expected}", it.k);
+        assert!(ppm(it.k, truth).abs() > 1.0, "the non-linear part remains");
+        assert!(ppm(it.k, truth).abs() < ppm(it.k_plain, truth).abs());
+    }
+
+    #[test]
+    fn without_drift_windows_k_is_the_plain_k_bit_for_bit() {
+        let (axis, k2_stored) = z_axis();
+        let rate = 0.3 / 280.0;
+        let it = measure_drifting(&axis, k2_stored, EVEN_STARTS, |t| rate * t, false);
+        let (bp, bm) = (it.b_plus.mean_nt, it.b_minus.mean_nt);
+        let plain = k_signed(axis.k1_true, it.dac_plus, it.dac_minus, bp, bm).expect("K");
+        assert_eq!(it.k.to_bits(), plain.to_bits());
+        assert_eq!(it.k_plain.to_bits(), plain.to_bits());
+        let se = 0.01 / 60f64.sqrt();
+        let u = plain.abs() * (se * se + se * se).sqrt() / (bp - bm).abs();
+        assert_eq!(it.k_uncertainty.map(f64::to_bits), Some(u.to_bits()));
+        assert!(it.drift.is_none());
+        let b0 = it.b0.as_ref().expect("b0").mean_nt;
+        let line = three_point_line(
+            axis.k1_true,
+            [it.dac_minus, it.dac0, it.dac_plus],
+            [bm, b0, bp],
+        )
+        .expect("line");
+        assert_eq!(it.line, Some(line));
+    }
+
+    #[test]
+    fn k_uncertainty_counts_the_baseline_windows_as_they_enter_the_correction() {
+        let (axis, k2_stored) = z_axis();
+        let it = measure_drifting(&axis, k2_stored, EVEN_STARTS, |_| 0.0, true);
+        // Even spacing: weights ½, 0, −½, so the baseline adds ½·se² to the variance.
+        let se = 0.01 / 60f64.sqrt();
+        let c = it.drift.as_ref().expect("drift");
+        let difference = c.b_plus_nt - c.b_minus_nt;
+        let u = it.k.abs() * (2.5 * se * se).sqrt() / difference.abs();
+        let got = it.k_uncertainty.expect("spreads");
+        assert!((got - u).abs() < 1e-15 * it.k, "{got} vs {u}");
+    }
+
+    #[test]
+    fn drift_windows_out_of_order_are_refused() {
+        let (axis, k2_stored) = z_axis();
+        let dac0 = axis.dac0();
+        let at = |dac: i32, start: i64| window_at(axis.reading(dac, k2_stored), start);
+        let err = k2_iteration(K2IterationInput {
+            iteration: 1,
+            k1_nt_per_code: axis.k1_true,
+            k2_old: k2_stored,
+            dac0,
+            dac_plus: dac0 + 1700,
+            dac_minus: dac0 - 1700,
+            b0: None,
+            // B− taken before B+: the between window comes after B−.
+            b_plus: at(dac0 + 1700, 220),
+            b_minus: at(dac0 - 1700, 80),
+            k_tolerance: 5e-4,
+            drift: Some(K2DriftWindows {
+                before: at(dac0, 10),
+                between: at(dac0, 150),
+                after: at(dac0, 290),
+            }),
+        })
+        .expect_err("out of order");
+        let message = err.to_string();
+        assert!(
+            message.contains("B+ window") && message.contains("DAC0 window between"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn a_stored_iteration_without_the_drift_fields_still_reads() {
+        let (axis, k2_stored) = z_axis();
+        let it = measure_drifting(&axis, k2_stored, EVEN_STARTS, |_| 0.0, false);
+        let mut old = serde_json::to_value(&it).expect("serialises");
+        let fields = old.as_object_mut().expect("an object");
+        fields.remove("k_plain");
+        fields.remove("drift");
+        let read: K2Iteration = serde_json::from_value(old).expect("old record reads");
+        assert_eq!(read, it);
+        assert_eq!(read.k_plain, read.k);
+        // And the drift-corrected record round-trips.
+        let corrected = measure_drifting(&axis, k2_stored, EVEN_STARTS, |t| t * 1e-3, true);
+        let json = serde_json::to_string(&corrected).expect("serialises");
+        let back: K2Iteration = serde_json::from_str(&json).expect("reads");
+        assert_eq!(back, corrected);
+        // An old input without `drift` reads too.
+        let input = serde_json::json!({
+            "iteration": 1, "k1_nt_per_code": 2.0, "k2_old": 1e-4, "dac0": 0,
+            "dac_plus": 1700, "dac_minus": -1700, "b0": null,
+            "b_plus": serde_json::to_value(window(3400.0, 0.01, 60)).expect("window"),
+            "b_minus": serde_json::to_value(window(-3400.0, 0.01, 60)).expect("window"),
+            "k_tolerance": 5e-4
+        });
+        let input: K2IterationInput = serde_json::from_value(input).expect("old input");
+        assert_eq!(input.drift, None);
+    }
+
+    mod zero_drift {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            #[test]
+            fn corrected_k_equals_the_plain_k(
+                k1 in prop_oneof![-2.3f64..-1.9, 1.9f64..2.3],
+                step in 200i32..2500,
+                dac0 in -20_000i32..20_000,
+                b0 in -100.0f64..100.0,
+                ratio in 0.99f64..1.01,
+                gaps in proptest::array::uniform5(1i64..200),
+                length in 1i64..120,
+            ) {
+                let mut start = 0;
+                let starts = gaps.map(|gap| { start += gap + length; start });
+                let at = |value: f64, i: usize| WindowStats {
+                    last: window_at(value, starts[i]).first + chrono::TimeDelta::seconds(length - 1),
+                    ..window_at(value, starts[i])
+                };
+                let b_plus = b0 + k1 * f64::from(step) * ratio;
+                let b_minus = b0 - k1 * f64::from(step) * ratio;
+                let it = k2_iteration(K2IterationInput {
+                    iteration: 1,
+                    k1_nt_per_code: k1,
+                    k2_old: 1e-4,
+                    dac0,
+                    dac_plus: dac0 + step,
+                    dac_minus: dac0 - step,
+                    b0: None,
+                    b_plus: at(b_plus, 1),
+                    b_minus: at(b_minus, 3),
+                    k_tolerance: 5e-4,
+                    drift: Some(K2DriftWindows {
+                        before: at(b0, 0),
+                        between: at(b0, 2),
+                        after: at(b0, 4),
+                    }),
+                }).expect("valid");
+                prop_assert!((it.k - it.k_plain).abs() <= 1e-12 * it.k_plain.abs());
+            }
+        }
+    }
 }
