@@ -7,6 +7,7 @@ use sim::{Sim, Truth, as_f32, do_step, drive_until, seed_k1, seed_k2, time};
 
 use super::*;
 use crate::Axis;
+use crate::math::drift::K2DriftWindows;
 use crate::math::window::{Sample, WindowStats};
 
 fn fresh(k2_ratio: f64) -> (Procedure, Sim) {
@@ -626,6 +627,129 @@ fn part2_measurement_checks_codes_axis_and_range() {
         Precondition::DacAtBaseline { axis: Axis::Y }
     );
     assert_eq!(moved[0].value, 2.0);
+}
+
+/// A run at its first K2 baseline whose field drifts linearly in part 2, each K to be
+/// measured as DAC0 → DAC+ → DAC0 → DAC− → DAC0 with the DAC0 windows sent.
+fn drifting_run() -> (Procedure, Sim) {
+    let mut truth = Truth::new(1.001);
+    truth.meridian_drift_nt_per_s = [-0.002, 0.0, 0.3 / 320.0];
+    let mut sim = Sim::new(truth);
+    sim.k2_drift_windows = true;
+    let mut p = Procedure::new(sim.config()).expect("valid config");
+    drive_until(&mut p, &mut sim, |s| matches!(s, StepId::K2Baseline { .. }));
+    // From here only the linear drift moves the field, so the recorded K can be compared
+    // with the truth; a longer settling makes the step transients negligible (e^−20).
+    sim.truth.f_amplitude_nt = 0.0;
+    sim.settling_s = 20;
+    (p, sim)
+}
+
+fn ppm(got: f64, want: f64) -> f64 {
+    (got - want) / want * 1e6
+}
+
+#[test]
+fn drift_windows_give_the_recorded_k_drift_corrected() {
+    use crate::math::drift::window_midpoint;
+    let (mut p, mut sim) = drifting_run();
+    drive_until(&mut p, &mut sim, |s| matches!(s, StepId::WriteK2 { .. }));
+    let round = &p.k2_rounds()[0];
+    for axis in [Axis::X, Axis::Z] {
+        let it = round.measurements.get(axis).as_ref().expect("measured");
+        assert!(it.drift.is_some(), "{axis}: drift windows recorded");
+        let scale = it.k2_old / sim.truth.k2.get(axis);
+        let k1_true = *sim.truth.k1.get(axis);
+        let steps = f64::from(it.dac_plus - it.dac_minus);
+        // K = (K1_stored/K1_true)·(K2_true/K2_stored).
+        let truth_k = it.k1_nt_per_code / k1_true / scale;
+        // The plain K takes the field change from B+ to B− for part of the step:
+        // B+ − B− = (K1_true·(DAC+ − DAC−) − drift)·K2_stored/K2_true.
+        let elapsed = (window_midpoint(&it.b_minus) - window_midpoint(&it.b_plus)).as_seconds_f64();
+        let drift_nt = sim.truth.meridian_drift_nt_per_s[axis.index()] * elapsed;
+        let expected_plain = it.k1_nt_per_code * steps / ((k1_true * steps - drift_nt) * scale);
+        assert!(
+            ppm(it.k_plain, truth_k).abs() > 10.0,
+            "{axis}: plain {}",
+            it.k_plain
+        );
+        assert!(
+            ppm(it.k_plain, expected_plain).abs() < 1.0,
+            "{axis}: plain {}",
+            it.k_plain
+        );
+        assert!(
+            ppm(it.k, truth_k).abs() < 1.0,
+            "{axis}: K {} vs {truth_k}",
+            it.k
+        );
+        // The corrected K is what gets written.
+        assert_eq!(it.k2_new, it.k2_old * it.k);
+        assert_eq!(p.results().k2.get(axis).final_k, Some(it.k));
+    }
+    // The record with drift windows resumes from JSON exactly.
+    let json = serde_json::to_string(&p).expect("serialise");
+    let resumed: Procedure = serde_json::from_str(&json).expect("deserialise");
+    assert_eq!(resumed, p);
+}
+
+#[test]
+fn drift_windows_are_checked_against_the_measuring_range_and_their_order() {
+    let (mut p, mut sim) = at_k2_baseline(|_| {});
+    do_step(&mut p, &mut sim);
+    let plan = p.current_step().k2_plan.expect("plan");
+    let event = |between: WindowStats| Event::K2IterationMeasured {
+        axis: Axis::X,
+        time: time(0),
+        dac_plus: plan.dac_plus,
+        dac_minus: plan.dac_minus,
+        b_plus: window(3600.0),
+        b_minus: window(-3600.0),
+        drift: Some(K2DriftWindows {
+            before: window(1.0),
+            between,
+            after: window(1.0),
+        }),
+    };
+    let saturated = WindowStats {
+        min_nt: -4000.5,
+        ..window(1.0)
+    };
+    let s = failed_one(refused(&mut p, event(saturated)));
+    assert_eq!(
+        s.precondition,
+        Precondition::InMeasuringRange { axis: Axis::X }
+    );
+    // All five windows over the same minute: not a DAC0 → DAC+ → DAC0 → DAC− → DAC0 run.
+    let err = refused(&mut p, event(window(1.0)));
+    assert!(
+        matches!(
+            err,
+            ProcedureError::Math {
+                source: MathError::WindowsOutOfOrder {
+                    earlier: "DAC0 window before",
+                    later: "B+ window",
+                    ..
+                },
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_k_measurement_event_without_drift_windows_reads_from_json() {
+    let w = serde_json::to_value(window(3600.0)).expect("window");
+    let json = serde_json::json!({
+        "event": "k2_iteration_measured", "axis": "x", "time": "2015-03-11T10:00:00Z",
+        "dac_plus": 1700, "dac_minus": -1700, "b_plus": w, "b_minus": w
+    });
+    let event: Event = serde_json::from_value(json).expect("an event stored before drift");
+    assert!(matches!(
+        event,
+        Event::K2IterationMeasured { drift: None, .. }
+    ));
 }
 
 #[test]

@@ -9,6 +9,7 @@
 use chrono::{DateTime, Utc};
 
 use crate::Axis;
+use crate::math::drift::K2DriftWindows;
 use crate::math::window::{Sample, WindowStats, reading_window};
 use crate::procedure::{
     Confirmation, Event, Observation, Outcome, PerAxis, Position, Procedure, ProcedureConfig,
@@ -53,6 +54,9 @@ pub struct Truth {
     pub meridian_direction: [f64; 3],
     pub reading_noise_nt: f64,
     pub reference_noise_nt: f64,
+    /// Part 2: a linear drift of the field along each sensor axis (nT/s, instrument order),
+    /// on top of the reference field's variation.
+    pub meridian_drift_nt_per_s: [f64; 3],
 }
 
 impl Truth {
@@ -76,6 +80,7 @@ impl Truth {
             meridian_direction: [0.454 / norm, 0.0006 / norm, 0.891 / norm],
             reading_noise_nt: 0.01,
             reference_noise_nt: 0.05,
+            meridian_drift_nt_per_s: [0.0; 3],
         }
     }
 
@@ -103,6 +108,8 @@ pub struct Sim {
     pub dac_before: [i32; 3],
     pub settling_s: i64,
     pub window_s: i64,
+    /// Run each K measurement as DAC0 → DAC+ → DAC0 → DAC− → DAC0 and send the DAC0 windows.
+    pub k2_drift_windows: bool,
     rng: u64,
 }
 
@@ -119,6 +126,7 @@ impl Sim {
             dac_before: [0; 3],
             settling_s: 10,
             window_s: 60,
+            k2_drift_windows: false,
             rng: 0x9E37_79B9_7F4A_7C15,
         }
     }
@@ -157,7 +165,13 @@ impl Sim {
                 b[c.index()] = tr[1];
                 b
             }
-            Mounting::Meridian => self.truth.meridian_direction.map(|d| d * f),
+            Mounting::Meridian => {
+                let mut b = self.truth.meridian_direction.map(|d| d * f);
+                for (b, rate) in b.iter_mut().zip(self.truth.meridian_drift_nt_per_s) {
+                    *b += rate * t;
+                }
+                b
+            }
         }
     }
 
@@ -356,19 +370,35 @@ pub fn do_step(p: &mut Procedure, sim: &mut Sim) -> Outcome {
         }
         StepId::K2Measure { axis, .. } => {
             let plan = p.current_step().k2_plan.expect("a plan for the axis");
+            let i = axis.index();
+            let before = sim
+                .k2_drift_windows
+                .then(|| sim.read_windows().1[i].clone());
             sim.set_dac(axis, plan.dac_plus);
             let (_, plus) = sim.read_windows();
+            let between = sim.k2_drift_windows.then(|| {
+                sim.set_dac(axis, plan.dac0);
+                sim.read_windows().1[i].clone()
+            });
             sim.set_dac(axis, plan.dac_minus);
             let (t, minus) = sim.read_windows();
             sim.set_dac(axis, plan.dac0);
+            let drift = match (before, between) {
+                (Some(before), Some(between)) => Some(K2DriftWindows {
+                    before,
+                    between,
+                    after: sim.read_windows().1[i].clone(),
+                }),
+                _ => None,
+            };
             p.apply(Event::K2IterationMeasured {
                 axis,
                 time: t,
                 dac_plus: plan.dac_plus,
                 dac_minus: plan.dac_minus,
-                b_plus: plus[axis.index()].clone(),
-                b_minus: minus[axis.index()].clone(),
-                drift: None,
+                b_plus: plus[i].clone(),
+                b_minus: minus[i].clone(),
+                drift,
             })
             .expect("K measured")
         }
