@@ -64,7 +64,7 @@ pub struct K2DriftCorrection {
     /// linear drift; otherwise the drift is curved and part of it may remain in K.
     pub baseline_curvature_nt: f64,
     /// Interpolation weights of the `before`, `between` and `after` means in
-    /// `drift+ − drift−` (see [`drift_difference_weights`]).
+    /// `drift+ − drift−` (see [`DriftWeights`]).
     pub weights: DriftWeights,
 }
 

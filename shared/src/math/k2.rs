@@ -31,6 +31,12 @@
 //! against measured change `y = B − B0`. From the model `y = x/K`: the fitted slope is `1/K`
 //! (its arctangent is 45° when K = 1), and the residuals show drift of the field during the
 //! measurement or non-linearity.
+//!
+//! # Drift
+//! When the DAC0 windows before, between and after B± are given ([`K2DriftWindows`]), B± are
+//! corrected for the field's drift by interpolating the baseline ([`super::drift`]); `k` is
+//! then the corrected K, `k_plain` the report's, and the 45° line is drawn through the
+//! corrected points with the between window as DAC0.
 
 use nalgebra::{Matrix3x2, Vector3};
 use serde::{Deserialize, Serialize};
