@@ -1,6 +1,7 @@
 //! Helpers for the black-box tests: start the real `taratura` binary and drive a real browser.
 
 pub mod browser;
+pub mod calibration;
 pub mod client;
 pub mod server;
 

@@ -39,6 +39,8 @@ pub struct TaraturaServer {
     pub simulated_lemi: Option<String>,
     pub simulated_gsm: Option<String>,
     data_dir: tempfile::TempDir,
+    /// The arguments after `--data-dir`, to start it again the same way.
+    args: Vec<String>,
 }
 
 impl TaraturaServer {
@@ -46,7 +48,8 @@ impl TaraturaServer {
     /// "listening on" line.
     pub async fn start(extra_args: &[&str]) -> TaraturaServer {
         let data_dir = tempfile::tempdir().expect("a temporary data folder");
-        Self::start_in(data_dir, extra_args).await
+        let args: Vec<String> = extra_args.iter().map(|a| a.to_string()).collect();
+        Self::start_in(data_dir, args, None).await
     }
 
     /// The built-in simulator at `rate` frames per second, with a fixed seed.
@@ -57,7 +60,30 @@ impl TaraturaServer {
         Self::start(&args).await
     }
 
-    async fn start_in(data_dir: tempfile::TempDir, extra_args: &[&str]) -> TaraturaServer {
+    /// Kills the server with SIGKILL (a crash: no shutdown of any kind) and waits for it.
+    pub async fn kill9(&mut self) {
+        self.child.start_kill().expect("SIGKILL");
+        let _ = self.child.wait().await;
+    }
+
+    /// Starts the server again on the same data folder with the same arguments (after
+    /// [`Self::kill9`] or [`Self::terminate`]).
+    pub async fn restart(self) -> TaraturaServer {
+        let TaraturaServer {
+            data_dir,
+            args,
+            admin_password,
+            ..
+        } = self;
+        Self::start_in(data_dir, args, Some(admin_password)).await
+    }
+
+    async fn start_in(
+        data_dir: tempfile::TempDir,
+        args: Vec<String>,
+        known_password: Option<String>,
+    ) -> TaraturaServer {
+        let extra_args = &args;
         let bin = taratura_bin();
         let mut child = Command::new(&bin)
             .arg("serve")
@@ -76,7 +102,7 @@ impl TaraturaServer {
             .unwrap_or_else(|e| panic!("cannot start {}: {e}", bin.display()));
         let stdout = child.stdout.take().expect("piped stdout");
         let mut lines = BufReader::new(stdout).lines();
-        let mut admin_password = String::new();
+        let mut admin_password = known_password.unwrap_or_default();
         let mut simulated_lemi = None;
         let mut simulated_gsm = None;
         let wait = async {
@@ -115,6 +141,7 @@ impl TaraturaServer {
             simulated_lemi,
             simulated_gsm,
             data_dir,
+            args,
         }
     }
 

@@ -126,15 +126,25 @@ fn old_lists_with_nothing_newer_stop_before_any_download_naming_both_versions() 
     let line = &failures[0];
     assert!(line.contains("1.85.0"), "names the version found: {line}");
     assert!(line.contains("1.95"), "names the version needed: {line}");
-    assert!(line.contains("bookworm-security"), "says what to do: {line}");
+    assert!(
+        line.contains("bookworm-security"),
+        "says what to do: {line}"
+    );
 
     let calls = machine.calls();
-    assert_eq!(calls.first().map(String::as_str), Some("apt-get update -q"), "{calls:?}");
+    assert_eq!(
+        calls.first().map(String::as_str),
+        Some("apt-get update -q"),
+        "{calls:?}"
+    );
     assert!(
         !calls.iter().any(|c| c.contains("download")),
         "nothing may be downloaded for a too old compiler: {calls:?}"
     );
-    assert!(!machine.toolchain().join("wasm").exists(), "nothing unpacked");
+    assert!(
+        !machine.toolchain().join("wasm").exists(),
+        "nothing unpacked"
+    );
 }
 
 #[test]
@@ -164,7 +174,11 @@ fn old_lists_are_refreshed_first_and_the_fresh_candidate_is_used() {
         assert!(download.contains(pkg), "{pkg} missing from {download}");
     }
     assert!(!out.status.success(), "the fake download fails");
-    assert!(stderr(&out).contains("apt-get download"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("apt-get download"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -191,7 +205,11 @@ fn an_unpacked_toolchain_new_enough_is_kept_without_touching_apt() {
     let out = machine.setup(Some("1.95"));
 
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stdout(&out).contains("already present, skipped"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("already present, skipped"),
+        "{}",
+        stdout(&out)
+    );
     assert!(machine.calls().is_empty(), "{:?}", machine.calls());
 }
 
@@ -227,19 +245,27 @@ fn the_requirement_is_computed_from_the_workspace_and_its_locked_dependencies() 
     let parts: Vec<u32> = need.split('.').filter_map(|p| p.parse().ok()).collect();
     assert_eq!(parts.len(), 3, "a full version: {need}");
     // The workspace itself declares 1.95; the front end's dependencies may only raise it.
-    let manifest = std::fs::read_to_string(workspace_root().join("Cargo.toml")).expect("Cargo.toml");
+    let manifest =
+        std::fs::read_to_string(workspace_root().join("Cargo.toml")).expect("Cargo.toml");
     let declared = manifest
         .lines()
         .find_map(|l| l.strip_prefix("rust-version = "))
         .map(|v| v.trim_matches('"').to_owned())
         .expect("the workspace declares a rust-version");
     let declared: Vec<u32> = declared.split('.').filter_map(|p| p.parse().ok()).collect();
-    assert!(parts[..2] >= declared[..2], "{need} below the declared {declared:?}");
+    assert!(
+        parts[..2] >= declared[..2],
+        "{need} below the declared {declared:?}"
+    );
     assert!(stderr(&out).contains("set by: "), "{}", stderr(&out));
 
     // And setup, with the requirement computed, refuses the stale candidate naming it.
     let machine = FakeMachine::new("policy-rustc-web-stale.txt");
     let out = machine.setup(None);
     assert!(!out.status.success());
-    assert!(stderr(&out).contains(&format!(">= {need}")), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(&format!(">= {need}")),
+        "{}",
+        stderr(&out)
+    );
 }

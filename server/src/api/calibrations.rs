@@ -114,7 +114,10 @@ async fn audit(
 }
 
 /// Observers and bodies that are not JSON are refused (and audited) before anything else.
-fn refused<T>(user: &taratura_shared::api::UserInfo, body: &Result<ApiJson<T>, ApiError>) -> Option<ApiError> {
+fn refused<T>(
+    user: &taratura_shared::api::UserInfo,
+    body: &Result<ApiJson<T>, ApiError>,
+) -> Option<ApiError> {
     match (&user.role, body) {
         (Role::Observer, _) => Some(ApiError::Forbidden(
             "observers cannot run a calibration".into(),
@@ -135,9 +138,11 @@ async fn create(
         .and_then(|ApiJson(b)| serde_json::to_value(b).ok())
         .unwrap_or_default();
     if let Some(error) = refused(&user, &body) {
-        let result = Err(error);
+        let result: Result<String, ApiError> = Err(error);
         audit(&state, &user.name, "calibration start", arguments, &result).await?;
-        return result.map(|v: (StatusCode, Json<CalibrationView>)| v);
+        return Err(result
+            .err()
+            .unwrap_or_else(|| ApiError::BadRequest("refused".into())));
     }
     let Ok(ApiJson(request)) = body else {
         return Err(ApiError::BadRequest("invalid request body".into()));
@@ -155,7 +160,14 @@ async fn create(
             .as_ref()
             .map(|s| format!("session {} started", s.id))
             .map_err(|e| ApiError::Conflict(e.to_string()));
-        audit(&state, operator.name(), "calibration start", arguments, &outcome).await?;
+        audit(
+            &state,
+            operator.name(),
+            "calibration start",
+            arguments,
+            &outcome,
+        )
+        .await?;
         match result {
             Ok(session) => Ok((StatusCode::CREATED, Json(session.view().await))),
             Err(error) => Err(error),
@@ -184,9 +196,11 @@ async fn action(
         Err(_) => "calibration action".to_string(),
     };
     if let Some(error) = refused(&user, &body) {
-        let result = Err(error);
+        let result: Result<String, ApiError> = Err(error);
         audit(&state, &user.name, &command, arguments, &result).await?;
-        return result.map(|v: (StatusCode, Json<CalibrationView>)| v);
+        return Err(result
+            .err()
+            .unwrap_or_else(|| ApiError::BadRequest("refused".into())));
     }
     let Ok(ApiJson(request)) = body else {
         return Err(ApiError::BadRequest("invalid request body".into()));

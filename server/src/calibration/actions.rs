@@ -33,7 +33,9 @@ pub enum Long {
     Record,
     Null,
     Orient,
-    Write { confirm_changed: bool },
+    Write {
+        confirm_changed: bool,
+    },
     /// Setting what the current step needs (other DACs to 0, …): after an event, a start or a
     /// restart.
     Prepare,
@@ -133,7 +135,10 @@ pub async fn act(
             spawn(session, user, Long::Record).await?;
             Ok(Accepted::Running)
         }
-        (CalibrationAction::Write { confirm_changed }, StepId::WriteK1 | StepId::WriteK2 { .. }) => {
+        (
+            CalibrationAction::Write { confirm_changed },
+            StepId::WriteK1 | StepId::WriteK2 { .. },
+        ) => {
             write::check_unchanged(session, *confirm_changed).await?;
             spawn(
                 session,
@@ -155,13 +160,7 @@ pub async fn act(
         }
         (CalibrationAction::Remeasure { step: target }, _) => {
             session
-                .apply(
-                    user,
-                    time,
-                    Event::Remeasure { step: *target },
-                    None,
-                    |_| {},
-                )
+                .apply(user, time, Event::Remeasure { step: *target }, None, |_| {})
                 .await
                 .map_err(refusal)?;
             after_change(session, user).await;
@@ -243,7 +242,13 @@ async fn confirm_alignment(
         .apply(confirm.clone())
         .map_err(|e| ApiError::Conflict(e.to_string()))?;
     session
-        .apply(user, observation.time, Event::Observation(observation), None, |_| {})
+        .apply(
+            user,
+            observation.time,
+            Event::Observation(observation),
+            None,
+            |_| {},
+        )
         .await
         .map_err(refusal)?;
     session
@@ -292,23 +297,29 @@ async fn abort(
 }
 
 /// After the step changed: set what the new step needs, or restore the DACs at the end.
-pub async fn after_change(session: &Arc<ActiveSession>, user: &str) {
-    let record = session.record().await;
-    let long = match record.status {
-        CalibrationStatus::Active => match record.procedure.current_step_id() {
-            StepId::Align { .. } | StepId::Null { .. } | StepId::K2Measure { .. } => {
-                Long::Prepare
+/// (Boxed: a long action ends by calling this, which may start the next one.)
+pub fn after_change<'a>(
+    session: &'a Arc<ActiveSession>,
+    user: &'a str,
+) -> futures::future::BoxFuture<'a, ()> {
+    Box::pin(async move {
+        let record = session.record().await;
+        let long = match record.status {
+            CalibrationStatus::Active => match record.procedure.current_step_id() {
+                StepId::Align { .. } | StepId::Null { .. } | StepId::K2Measure { .. } => {
+                    Long::Prepare
+                }
+                _ => return,
+            },
+            _ => {
+                session.state.calibrations.remove(session.id);
+                Long::Restore
             }
-            _ => return,
-        },
-        _ => {
-            session.state.calibrations.remove(session.id);
-            Long::Restore
+        };
+        if let Err(error) = spawn(session, user, long).await {
+            tracing::warn!(session = session.id, %error, "cannot prepare the step");
         }
-    };
-    if let Err(error) = spawn(session, user, long).await {
-        tracing::warn!(session = session.id, %error, "cannot prepare the step");
-    }
+    })
 }
 
 /// Starts a long action: marks it busy (and, for those that must survive a crash, pending on
@@ -350,7 +361,10 @@ pub async fn spawn(session: &Arc<ActiveSession>, user: &str, long: Long) -> Resu
             &user,
             &format!("calibration {} finished", long.name()),
             serde_json::json!({}),
-            &result.as_ref().map(|_| ()).map_err(|e| ApiError::Conflict(e.to_string())),
+            &result
+                .as_ref()
+                .map(|_| ())
+                .map_err(|e| ApiError::Conflict(e.to_string())),
         )
         .await;
         session.set_busy(None);
@@ -420,7 +434,9 @@ pub async fn prepare(session: &Arc<ActiveSession>, user: &str) -> Result<(), Api
     let instrument = session.state.instrument()?;
     let mut tap = super::frames::FrameTap::new(instrument);
     let before = tap.next().await.map_err(stream_error)?.dac;
-    session.progress("setting the DAC codes", 0.5, 0.0, 0.0).await;
+    session
+        .progress("setting the DAC codes", 0.5, 0.0, 0.0)
+        .await;
     let after = set_dacs(session, &mut tap, user, target, &why).await?.dac;
     if after != before {
         let time = instrument_now(session);
@@ -459,14 +475,23 @@ async fn restore(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiErro
     let instrument = session.state.instrument()?;
     let mut tap = super::frames::FrameTap::new(instrument);
     let target = record.dac_at_start.map(Some);
-    let after = set_dacs(session, &mut tap, user, target, "restore the DAC codes of the start")
-        .await?
-        .dac;
+    let after = set_dacs(
+        session,
+        &mut tap,
+        user,
+        target,
+        "restore the DAC codes of the start",
+    )
+    .await?
+    .dac;
     session
         .note(
             user,
             instrument_now(session),
-            format!("DAC codes restored to those of the start: {}", dac_words(after)),
+            format!(
+                "DAC codes restored to those of the start: {}",
+                dac_words(after)
+            ),
             |record| record.expected_dac = Some(after),
         )
         .await?;

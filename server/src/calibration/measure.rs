@@ -7,7 +7,7 @@ use std::sync::Arc;
 use chrono::{DateTime, TimeDelta, Utc};
 use serde_json::json;
 use taratura_shared::Axis;
-use taratura_shared::math::k2::K2DriftWindows;
+use taratura_shared::math::K2DriftWindows;
 use taratura_shared::math::null::one_step_null;
 use taratura_shared::math::window::{Sample, WindowStats};
 use taratura_shared::procedure::{Confirmation, Event, Position, StepId};
@@ -40,12 +40,7 @@ impl Progress {
     async fn report(&self, session: &ActiveSession, phase: &str, in_phase_s: f64, settling_s: f64) {
         let done = self.done_s + in_phase_s;
         session
-            .progress(
-                phase,
-                done / self.total_s,
-                self.total_s - done,
-                settling_s,
-            )
+            .progress(phase, done / self.total_s, self.total_s - done, settling_s)
             .await;
     }
 
@@ -123,7 +118,12 @@ async fn read_window(
             );
             let covered = (second.end().min(end) - start).as_seconds_f64();
             progress
-                .report(session, &format!("{phase}: averaging"), settling_s + covered, 0.0)
+                .report(
+                    session,
+                    &format!("{phase}: averaging"),
+                    settling_s + covered,
+                    0.0,
+                )
                 .await;
             if second.end() >= end && !samples.is_empty() {
                 return Ok(Window { samples, dac });
@@ -177,7 +177,9 @@ pub async fn record(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
         StepId::ReferenceField { axis } => reference_field(session, user, axis, &tolerances).await,
         StepId::K2Baseline { .. } => k2_baseline(session, user, &tolerances).await,
         StepId::K2Measure { axis, .. } => k2_measure(session, user, axis, &tolerances).await,
-        step => Err(ApiError::Conflict(format!("the step '{step}' records nothing"))),
+        step => Err(ApiError::Conflict(format!(
+            "the step '{step}' records nothing"
+        ))),
     }
 }
 
@@ -261,7 +263,13 @@ async fn reference_field(
     let until = parallel.time.max(antiparallel.time) + half;
     let now = instrument_now(session);
     let progress = Progress::new((until - now).as_seconds_f64().max(1.0));
-    reference_until(session, &progress, "waiting for the reference F window", until).await?;
+    reference_until(
+        session,
+        &progress,
+        "waiting for the reference F window",
+        until,
+    )
+    .await?;
     let samples: Vec<Sample> = session.state.reference.samples(from, until);
     session
         .apply(user, until, Event::ReferenceF { samples }, None, |_| {})
@@ -311,11 +319,15 @@ async fn k2_measure(
 ) -> Result<(), ApiError> {
     let record = session.record().await;
     let plan = record.procedure.current_step().k2_plan.ok_or_else(|| {
-        ApiError::Conflict(format!("K2 measurement of {axis}: no DAC± plan (record the baseline first)"))
+        ApiError::Conflict(format!(
+            "K2 measurement of {axis}: no DAC± plan (record the baseline first)"
+        ))
     })?;
     let step = record.procedure.current_step_id();
     let StepId::K2Measure { iteration, .. } = step else {
-        return Err(ApiError::Conflict(format!("the step '{step}' is no K measurement")));
+        return Err(ApiError::Conflict(format!(
+            "the step '{step}' is no K measurement"
+        )));
     };
     let dac0 = record
         .procedure
@@ -325,9 +337,8 @@ async fn k2_measure(
         .map(|b| b.dac0[axis.index()])
         .ok_or_else(|| ApiError::Conflict(format!("K2 round {iteration} has no baseline")))?;
     let code = |c: i32| {
-        i16::try_from(c).map_err(|_| {
-            ApiError::Conflict(format!("DAC code {c} for {axis} is outside int16"))
-        })
+        i16::try_from(c)
+            .map_err(|_| ApiError::Conflict(format!("DAC code {c} for {axis} is outside int16")))
     };
     let sequence = [
         ("DAC0 before", code(dac0)?),
@@ -343,11 +354,24 @@ async fn k2_measure(
     for (name, code) in sequence {
         let mut target = [None; 3];
         target[axis.index()] = Some(code);
-        set_dacs(session, &mut tap, user, target, &format!("K2 of {axis}: {name}")).await?;
+        set_dacs(
+            session,
+            &mut tap,
+            user,
+            target,
+            &format!("K2 of {axis}: {name}"),
+        )
+        .await?;
         let phase = format!("{axis} at {name} ({code})");
-        let window =
-            read_window(session, &mut tap, &progress, &phase, t.settling_s, t.reading_window_s)
-                .await?;
+        let window = read_window(
+            session,
+            &mut tap,
+            &progress,
+            &phase,
+            t.settling_s,
+            t.reading_window_s,
+        )
+        .await?;
         progress.finish_phase(phase_s);
         windows.push(window.stats()?[axis.index()].clone());
     }
@@ -460,15 +484,27 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
     let mut tap = instrument(session)?;
     let progress = Progress::new(2.0 * (t.settling_s + 1.0));
     progress
-        .report(session, "restarting acquisition (auto-compensation)", 0.0, 0.0)
+        .report(
+            session,
+            "restarting acquisition (auto-compensation)",
+            0.0,
+            0.0,
+        )
         .await;
     let why = json!({"why": "part 2: the firmware auto-compensates on start"});
     execute(session, user, DriverCommand::Stop, why.clone()).await?;
     execute(session, user, DriverCommand::Start, why).await?;
     let first: Second = tap.next().await.map_err(stream_error)?;
     session.mark_change(first.time).await;
-    let mut window =
-        read_window(session, &mut tap, &progress, "auto-compensation", t.settling_s, 1.0).await?;
+    let mut window = read_window(
+        session,
+        &mut tap,
+        &progress,
+        "auto-compensation",
+        t.settling_s,
+        1.0,
+    )
+    .await?;
     let mean = |w: &Window, i: usize| {
         w.samples.iter().map(|(_, r)| r[i]).sum::<f64>() / w.samples.len().max(1) as f64
     };
@@ -493,8 +529,14 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
     }
     if target.iter().any(Option::is_some) {
         let before = window.dac;
-        let applied = set_dacs(session, &mut tap, user, target, "part 2: readings within ±100 nT")
-            .await?;
+        let applied = set_dacs(
+            session,
+            &mut tap,
+            user,
+            target,
+            "part 2: readings within ±100 nT",
+        )
+        .await?;
         session
             .note(
                 user,
@@ -507,8 +549,15 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
                 |_| {},
             )
             .await?;
-        window = read_window(session, &mut tap, &progress, "after the null", t.settling_s, 1.0)
-            .await?;
+        window = read_window(
+            session,
+            &mut tap,
+            &progress,
+            "after the null",
+            t.settling_s,
+            1.0,
+        )
+        .await?;
     }
     let observation = taratura_shared::procedure::Observation {
         time: window.time(),

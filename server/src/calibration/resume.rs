@@ -102,7 +102,10 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
             CalibrationAction::Confirm => Long::Orient,
             CalibrationAction::Write { confirm_changed } => Long::Write { confirm_changed },
             other => {
-                tracing::warn!(action = other.name(), "a pending action that cannot be resumed");
+                tracing::warn!(
+                    action = other.name(),
+                    "a pending action that cannot be resumed"
+                );
                 return Ok(());
             }
         };

@@ -67,7 +67,10 @@ impl ActiveSession {
     }
 
     pub fn busy(&self) -> Option<BusyView> {
-        self.busy.lock().unwrap_or_else(PoisonError::into_inner).clone()
+        self.busy
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
     }
 
     pub(super) fn set_busy(&self, busy: Option<BusyView>) {

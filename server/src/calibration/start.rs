@@ -26,7 +26,11 @@ pub fn tolerances_from(
     };
     let mut merged = match serde_json::to_value(Tolerances::default()) {
         Ok(serde_json::Value::Object(map)) => map,
-        _ => return Err(ApiError::Internal(anyhow::anyhow!("tolerances are not an object"))),
+        _ => {
+            return Err(ApiError::Internal(anyhow::anyhow!(
+                "tolerances are not an object"
+            )));
+        }
     };
     for (key, value) in partial {
         if !merged.contains_key(key) {
@@ -100,8 +104,8 @@ pub async fn start(
     if let Some(comparison) = request.comparison {
         config.comparison = comparison;
     }
-    let procedure =
-        Procedure::new(config).map_err(|e| ApiError::BadRequest(format!("invalid session: {e}")))?;
+    let procedure = Procedure::new(config)
+        .map_err(|e| ApiError::BadRequest(format!("invalid session: {e}")))?;
 
     let record = CalibrationRecord {
         status: CalibrationStatus::Active,
@@ -155,7 +159,10 @@ mod tests {
 
         let typo = serde_json::json!({"settle_s": 5});
         let err = tolerances_from(typo.as_object()).expect_err("unknown key");
-        assert!(err.to_string().contains("unknown tolerance 'settle_s'"), "{err}");
+        assert!(
+            err.to_string().contains("unknown tolerance 'settle_s'"),
+            "{err}"
+        );
 
         let wrong = serde_json::json!({"k2_step_codes": "many"});
         let err = tolerances_from(wrong.as_object()).expect_err("wrong type");

@@ -59,7 +59,10 @@ pub fn planned(procedure: &Procedure, now: &Coefficients) -> Result<Coefficients
 
 /// Refuses (409) when the instrument's set is not the one the session last knew, unless the
 /// operator confirmed the change.
-pub async fn check_unchanged(session: &ActiveSession, confirm_changed: bool) -> Result<(), ApiError> {
+pub async fn check_unchanged(
+    session: &ActiveSession,
+    confirm_changed: bool,
+) -> Result<(), ApiError> {
     let record = session.record().await;
     let instrument = session.state.instrument()?;
     let Some(held) = instrument.status().coefficients else {
@@ -98,8 +101,16 @@ pub async fn write(
         .coefficients
         .unwrap_or(record.coefficients_now);
     let next = planned(&record.procedure, &base)?;
-    session.progress("writing (stop → check → write → read back → start)", 0.3, 0.0, 0.0).await;
-    let result = commands::coefficients::write(&session.state, instrument, user, &next, false).await;
+    session
+        .progress(
+            "writing (stop → check → write → read back → start)",
+            0.3,
+            0.0,
+            0.0,
+        )
+        .await;
+    let result =
+        commands::coefficients::write(&session.state, instrument, user, &next, false).await;
     let arguments = json!({"step": step, "coefficients": next});
     let outcome = result.as_ref().map(|_| ()).map_err(|e| match e {
         CommandError::Refused(m) => ApiError::Conflict(m.clone()),
@@ -128,7 +139,11 @@ pub async fn write(
             time,
             k2: PerAxis::from_fn(|axis| read_back.k2(axis)),
         },
-        step => return Err(ApiError::Conflict(format!("the step '{step}' writes nothing"))),
+        step => {
+            return Err(ApiError::Conflict(format!(
+                "the step '{step}' writes nothing"
+            )));
+        }
     };
     // Acquisition stopped and started for the write: readings settle from now.
     session.mark_change(time).await;

@@ -5,7 +5,7 @@
 //! Who may send them (operators holding control) and the audit trail are the API's job
 //! (`api::instrument`); this module is what a command *does*.
 
-mod coefficients;
+pub mod coefficients;
 mod error;
 mod null;
 

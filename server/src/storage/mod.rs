@@ -14,9 +14,9 @@ pub mod validate;
 #[cfg(test)]
 mod tests;
 
+pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;
 pub use sqlite::SqliteStorage;
-pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
 
 /// File name of the database inside the data folder.

@@ -239,7 +239,8 @@ mod tests {
         assert!(
             serde_json::from_str::<CalibrationAction>(r#"{"action":"null","axis":"x"}"#).is_err()
         );
-        let abort: CalibrationAction = serde_json::from_str(r#"{"action":"abort"}"#).expect("abort");
+        let abort: CalibrationAction =
+            serde_json::from_str(r#"{"action":"abort"}"#).expect("abort");
         assert_eq!(abort, CalibrationAction::Abort { reason: None });
     }
 

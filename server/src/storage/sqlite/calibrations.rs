@@ -113,11 +113,15 @@ async fn write_record(
     Ok(())
 }
 
-pub(super) async fn get(pool: &SqlitePool, id: i64) -> Result<Option<StoredCalibration>, StorageError> {
-    let json: Option<String> = sqlx::query_scalar("SELECT record_json FROM calibrations WHERE id = ?")
-        .bind(id)
-        .fetch_optional(pool)
-        .await?;
+pub(super) async fn get(
+    pool: &SqlitePool,
+    id: i64,
+) -> Result<Option<StoredCalibration>, StorageError> {
+    let json: Option<String> =
+        sqlx::query_scalar("SELECT record_json FROM calibrations WHERE id = ?")
+            .bind(id)
+            .fetch_optional(pool)
+            .await?;
     let Some(json) = json else {
         return Ok(None);
     };

@@ -1,0 +1,192 @@
+//! An operator running a whole calibration through the HTTP API only: the session's actions
+//! (`/api/calibrations/{id}/actions`) and, as their hands on the sensor mount, the simulator's
+//! control API (`/api/simulator/orientation`). What a script at an observatory would do.
+
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+use crate::client::ApiClient;
+
+/// How long one action may stay busy before the test gives up (wall time).
+pub const ACTION_TIMEOUT: Duration = Duration::from_secs(240);
+
+/// The operator's side of a session.
+pub struct Operator<'a> {
+    pub api: &'a ApiClient,
+    pub id: i64,
+    /// Actions sent, in order (for the closing figures and for failures).
+    pub log: Vec<String>,
+}
+
+/// The step's serde tag, e.g. `"null"`.
+pub fn step_tag(view: &Value) -> String {
+    view["step"]["id"]["step"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string()
+}
+
+/// The step's axis and position, where it has them.
+pub fn step_axis(view: &Value) -> Option<String> {
+    view["step"]["id"]["axis"].as_str().map(str::to_string)
+}
+
+impl<'a> Operator<'a> {
+    /// Takes control and starts a session with `body`; panics unless it answers 201.
+    pub async fn start(api: &'a ApiClient, body: Value) -> (Operator<'a>, Value) {
+        let (code, answer) = api.post("/api/control/take", json!({})).await;
+        assert_eq!(code, 200, "take control: {answer}");
+        let (code, view) = api.post("/api/calibrations", body).await;
+        assert_eq!(code, 201, "start a calibration: {view}");
+        let id = view["id"].as_i64().expect("a session id");
+        (
+            Operator {
+                api,
+                id,
+                log: Vec::new(),
+            },
+            view,
+        )
+    }
+
+    /// An existing session (after a restart).
+    pub fn resume(api: &'a ApiClient, id: i64) -> Operator<'a> {
+        Operator {
+            api,
+            id,
+            log: Vec::new(),
+        }
+    }
+
+    pub async fn view(&self) -> Value {
+        let (code, view) = self
+            .api
+            .get(&format!("/api/calibrations/{}", self.id))
+            .await;
+        assert_eq!(code, 200, "session view: {view}");
+        view
+    }
+
+    /// Polls until no action is busy; returns the view.
+    pub async fn idle(&self) -> Value {
+        let start = Instant::now();
+        loop {
+            let view = self.view().await;
+            if view["busy"].is_null() {
+                return view;
+            }
+            assert!(
+                start.elapsed() < ACTION_TIMEOUT,
+                "session {} busy for over {ACTION_TIMEOUT:?}: {}",
+                self.id,
+                view["busy"]
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// Sends an action (waiting first for the session to be idle); returns the HTTP code and
+    /// the answer.
+    pub async fn send(&mut self, action: Value) -> (u16, Value) {
+        self.idle().await;
+        self.log.push(action.to_string());
+        self.api
+            .post(&format!("/api/calibrations/{}/actions", self.id), action)
+            .await
+    }
+
+    /// Sends an action that must be accepted, waits for it, and returns the view; panics with
+    /// the session's error otherwise.
+    pub async fn must(&mut self, action: Value) -> Value {
+        let (code, answer) = self.send(action.clone()).await;
+        assert!(
+            code == 200 || code == 202,
+            "{action} refused with {code}: {answer}"
+        );
+        let view = self.idle().await;
+        assert!(
+            view["last_error"].is_null(),
+            "{action} failed: {}",
+            view["last_error"]
+        );
+        view
+    }
+
+    /// Mounts the sensor as the step asks (the simulator's presets, set by hand with its hand
+    /// error), then confirms; re-mounts when the hand was too far off (transverse > 100 nT).
+    pub async fn mount_and_confirm(&mut self, preset: &str) -> Value {
+        for _ in 0..8 {
+            let (code, answer) = self
+                .api
+                .post("/api/simulator/orientation", json!({ "preset": preset }))
+                .await;
+            assert_eq!(code, 200, "set the sensor to {preset}: {answer}");
+            let (code, answer) = self.send(json!({"action": "confirm"})).await;
+            if code == 200 || code == 202 {
+                let view = self.idle().await;
+                if view["last_error"].is_null() {
+                    return view;
+                }
+            } else {
+                assert_eq!(code, 409, "confirm: {answer}");
+                let message = answer["error"].as_str().unwrap_or_default();
+                assert!(message.contains("transverse"), "confirm refused: {message}");
+            }
+        }
+        panic!("could not mount the sensor {preset} within ±100 nT in 8 tries");
+    }
+
+    /// Nulls until a record is accepted (a record refused for the ±1 nT null nulls again).
+    pub async fn null_and_record(&mut self) -> Value {
+        for _ in 0..6 {
+            self.must(json!({"action": "null"})).await;
+            let (code, answer) = self.send(json!({"action": "record"})).await;
+            if code == 409 {
+                continue;
+            }
+            assert_eq!(code, 202, "record: {answer}");
+            let view = self.idle().await;
+            match view["last_error"].as_str() {
+                None => return view,
+                Some(e) if e.contains("within ±") => continue,
+                Some(e) => panic!("record failed: {e}"),
+            }
+        }
+        panic!("the axis did not null within ±1 nT");
+    }
+
+    /// Runs every step from wherever the session is until it is done (part 3 skipped).
+    pub async fn run_to_end(&mut self) -> Value {
+        loop {
+            let view = self.idle().await;
+            if view["status"] != "active" {
+                return view;
+            }
+            let step = step_tag(&view);
+            match step.as_str() {
+                "field_stability" | "reference_field" | "k2_baseline" | "k2_measure" => {
+                    self.must(json!({"action": "record"})).await;
+                }
+                "align" => {
+                    let axis = step_axis(&view).expect("an axis");
+                    let position = view["step"]["id"]["position"].as_str().unwrap_or_default();
+                    self.mount_and_confirm(&format!("{axis}_{position}")).await;
+                }
+                "null" => {
+                    self.null_and_record().await;
+                }
+                "write_k1" | "write_k2" => {
+                    self.must(json!({"action": "write"})).await;
+                }
+                "k2_orient" => {
+                    self.mount_and_confirm("meridian").await;
+                }
+                "comparison" => {
+                    self.must(json!({"action": "skip"})).await;
+                }
+                other => panic!("unexpected step {other}: {}", view["step"]),
+            }
+        }
+    }
+}
