@@ -12,9 +12,10 @@
 //! −X (X reads `−F·sin θ`). So transverse readings `(b_x, b_y)` are cancelled by
 //! `asin(b_x/F)` about Y and `−asin(b_y/F)` about X.
 
-use nalgebra::{Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 use taratura_shared::Axis;
+use thiserror::Error;
 
 use super::rng::SimRng;
 
@@ -106,6 +107,28 @@ const fn next_axis(axis: Axis) -> Axis {
     }
 }
 
+/// How far a given matrix may be from a rotation (largest element of `MᵀM − I`, and of
+/// `det M − 1`): six decimals typed by hand pass, a matrix that is not a rotation does not.
+pub const ROTATION_TOLERANCE: f64 = 1e-5;
+
+/// Below this the matrix is kept bit for bit instead of re-orthonormalised, so that a saved
+/// orientation comes back exactly.
+const EXACT_ROTATION_TOLERANCE: f64 = 1e-12;
+
+/// An orientation that cannot be set.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum OrientationError {
+    #[error("{name} has an element that is not a finite number")]
+    NotFinite { name: &'static str },
+    #[error(
+        "matrix is not a rotation: MᵀM − I is off by {orthogonality:.3e}, det M is {determinant:.6} (tolerance {ROTATION_TOLERANCE:e})"
+    )]
+    NotRotation {
+        orthogonality: f64,
+        determinant: f64,
+    },
+}
+
 /// The sensor's current orientation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Orientation {
@@ -139,6 +162,57 @@ impl Orientation {
         }
         orientation.preset = Some(preset);
         orientation
+    }
+
+    /// An arbitrary orientation from its body → NED rotation matrix (rows; columns are the
+    /// sensor axes in north, east, down, as [`Self::matrix`] gives it). A matrix within
+    /// [`ROTATION_TOLERANCE`] of a rotation is made exactly orthonormal; `preset` labels it
+    /// (a saved orientation keeps its label; one given by hand has none).
+    pub fn from_matrix(
+        rows: [[f64; 3]; 3],
+        preset: Option<OrientationPreset>,
+    ) -> Result<Self, OrientationError> {
+        if rows.iter().flatten().any(|value| !value.is_finite()) {
+            return Err(OrientationError::NotFinite { name: "matrix" });
+        }
+        let m = Matrix3::from_fn(|row, col| rows[row][col]);
+        let orthogonality = (m.transpose() * m - Matrix3::identity()).amax();
+        let determinant = m.determinant();
+        let off = orthogonality.max((determinant - 1.0).abs());
+        if off > ROTATION_TOLERANCE {
+            return Err(OrientationError::NotRotation {
+                orthogonality,
+                determinant,
+            });
+        }
+        let rotation = if off <= EXACT_ROTATION_TOLERANCE {
+            Rotation3::from_matrix_unchecked(m)
+        } else {
+            Rotation3::from_matrix(&m)
+        };
+        Ok(Self { rotation, preset })
+    }
+
+    /// An arbitrary orientation from Tait–Bryan angles in the aerospace (z-y-x) order: from the
+    /// level sensor with X north, turn by `yaw` about the vertical (towards east), then by
+    /// `pitch` about the sensor's Y (positive raises X), then by `roll` about its X. `R = Rz(yaw)·Ry(pitch)·
+    /// Rx(roll)`.
+    pub fn from_euler_deg(
+        yaw_deg: f64,
+        pitch_deg: f64,
+        roll_deg: f64,
+    ) -> Result<Self, OrientationError> {
+        if ![yaw_deg, pitch_deg, roll_deg].iter().all(|a| a.is_finite()) {
+            return Err(OrientationError::NotFinite { name: "euler_deg" });
+        }
+        Ok(Self {
+            rotation: Rotation3::from_euler_angles(
+                roll_deg.to_radians(),
+                pitch_deg.to_radians(),
+                yaw_deg.to_radians(),
+            ),
+            preset: None,
+        })
     }
 
     /// Turns the sensor about one of its own axes by `radians` (right-handed).
@@ -239,6 +313,55 @@ mod tests {
         o.rotate_deg(Axis::Y, 180.0);
         let body = o.to_body(&f_ned());
         assert!((body.z + 46_500.0).abs() < 1e-6, "{body}");
+    }
+
+    #[test]
+    fn a_matrix_sets_an_arbitrary_orientation_and_a_non_rotation_is_refused() {
+        let mut turned = Orientation::exact(OrientationPreset::Meridian, I, D);
+        turned.rotate_deg(Axis::X, 33.0);
+        turned.tilt_arcmin(Axis::Y, 7.0);
+        // A matrix read back is taken bit for bit.
+        let again = Orientation::from_matrix(turned.matrix(), None).expect("a rotation");
+        assert_eq!(again, turned);
+        // Six decimals, as typed by hand, are made orthonormal.
+        let typed = turned
+            .matrix()
+            .map(|row| row.map(|v| (v * 1e6).round() / 1e6));
+        let typed = Orientation::from_matrix(typed, None).expect("close to a rotation");
+        let m = typed.rotation().matrix();
+        assert!((m.transpose() * m - Matrix3::identity()).amax() < 1e-12);
+        assert!((typed.rotation().angle_to(turned.rotation())) < 1e-5);
+
+        let mirror = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]];
+        let error = Orientation::from_matrix(mirror, None).expect_err("a reflection");
+        assert!(
+            matches!(error, OrientationError::NotRotation { .. }),
+            "{error}"
+        );
+        let skew = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!(Orientation::from_matrix(skew, None).is_err());
+        let nan = [[f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert_eq!(
+            Orientation::from_matrix(nan, None),
+            Err(OrientationError::NotFinite { name: "matrix" })
+        );
+    }
+
+    #[test]
+    fn euler_angles_match_the_presets_they_describe() {
+        // The meridian position is a yaw by D.
+        let meridian = Orientation::from_euler_deg(D, 0.0, 0.0).expect("finite");
+        let exact = Orientation::exact(OrientationPreset::Meridian, I, D);
+        assert!(meridian.rotation().angle_to(exact.rotation()) < 1e-12);
+        // X along F: yaw D, then pitch −I lowers X by I onto F (a positive pitch raises X).
+        let body = Orientation::from_euler_deg(D, -I, 0.0)
+            .expect("finite")
+            .to_body(&f_ned());
+        assert!((body.x - 46_500.0).abs() < 1e-6, "{body}");
+        assert_eq!(
+            Orientation::from_euler_deg(f64::INFINITY, 0.0, 0.0),
+            Err(OrientationError::NotFinite { name: "euler_deg" })
+        );
     }
 
     #[test]
