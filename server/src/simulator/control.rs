@@ -169,6 +169,7 @@ impl SimControl {
             .lock()
             .model
             .set_preset(preset, hand_error_arcmin.map(f64::abs));
+        self.shared.mark_changed();
         Ok(self.state())
     }
 
@@ -176,6 +177,7 @@ impl SimControl {
     pub fn rotate(&self, axis: Axis, degrees: f64) -> Result<SimSnapshot, ControlError> {
         finite("degrees", degrees)?;
         self.shared.lock().model.rotate_deg(axis, degrees);
+        self.shared.mark_changed();
         Ok(self.state())
     }
 
@@ -183,6 +185,7 @@ impl SimControl {
     pub fn tilt(&self, about: Axis, arcmin: f64) -> Result<SimSnapshot, ControlError> {
         finite("arcmin", arcmin)?;
         self.shared.lock().model.tilt_arcmin(about, arcmin);
+        self.shared.mark_changed();
         Ok(self.state())
     }
 

@@ -113,6 +113,20 @@ impl Firmware {
         self.mode
     }
 
+    /// Instrument clock − true time (whole seconds), as set by "set time".
+    pub fn clock_offset_s(&self) -> i64 {
+        self.clock_offset_s
+    }
+
+    /// Puts back the state a running instrument keeps while the PC's side restarts (no
+    /// power cycle: no auto-compensation). Counters and the command log start anew: they
+    /// describe this run of the simulator.
+    pub fn resume(&mut self, recording: bool, mode: AcquisitionMode, clock_offset_s: i64) {
+        self.recording = recording;
+        self.mode = mode;
+        self.clock_offset_s = clock_offset_s;
+    }
+
     /// Counters so far.
     pub fn counters(&self) -> FirmwareCounters {
         self.counters

@@ -9,6 +9,8 @@
 //! - [`device`]: the instrument over any `AsyncRead + AsyncWrite`; [`gsm90`]: the reference.
 //! - [`pty`], [`ports`]: pseudo-terminals behind stable symlinks; [`faults`]: injected faults.
 //! - [`control`], [`control_http`]: the operator's hands and the sky, in code and over HTTP.
+//! - [`persist`]: the world an instrument keeps (flash, DACs, mount, time) saved to a file and
+//!   resumed from it, so that a restarted server finds the instrument as it left it.
 //!
 //! [`start`] runs it all in-process and returns a [`SimulatorHandle`].
 
@@ -24,6 +26,7 @@ pub mod frames;
 pub mod gsm90;
 pub mod model;
 pub mod orientation;
+pub mod persist;
 pub mod ports;
 pub mod pty;
 pub mod rng;

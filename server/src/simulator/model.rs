@@ -120,6 +120,12 @@ impl InstrumentModel {
         );
     }
 
+    /// Sets the sensor to an arbitrary orientation, exactly (no hand error: the caller says
+    /// where it is).
+    pub fn set_orientation(&mut self, orientation: Orientation) {
+        self.orientation = orientation;
+    }
+
     /// Turns the sensor about one of its axes (degrees).
     pub fn rotate_deg(&mut self, axis: Axis, degrees: f64) {
         self.orientation.rotate_deg(axis, degrees);
@@ -190,6 +196,24 @@ impl InstrumentModel {
     /// The DAC codes now set.
     pub fn dac_codes(&self) -> [i16; 3] {
         [0, 1, 2].map(|a| self.dacs[a].code())
+    }
+
+    /// The DAC channels, steps still settling included (what a saved state keeps).
+    pub fn dac_channels(&self) -> &[DacChannel; 3] {
+        &self.dacs
+    }
+
+    /// Puts back what the instrument on its pillar keeps while the process that simulates it
+    /// restarts: its flash, its DACs, the sensor where the operator left it.
+    pub fn resume(
+        &mut self,
+        stored: Coefficients,
+        dacs: [DacChannel; 3],
+        orientation: Orientation,
+    ) {
+        self.stored = stored;
+        self.dacs = dacs;
+        self.orientation = orientation;
     }
 
     /// Sets a DAC at time `t`.

@@ -11,17 +11,22 @@
 //! (see [`SettlingTruth`]); steps superpose. Samples stamped before `t0` see the old code. A
 //! step is forgotten (folded into the base code) once its transient is below 1e-20 of it.
 
+use serde::{Deserialize, Serialize};
+
 use super::truth::SettlingTruth;
 
 /// A remembered DAC change.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DacStep {
     time_s: f64,
     codes: f64,
 }
 
-/// One axis' compensation DAC.
-#[derive(Debug, Clone, PartialEq)]
+/// One axis' compensation DAC. Serialised whole (steps included) so that a simulator resumed
+/// from its saved state (`persist`) sees a step made just before the restart still settle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DacChannel {
     /// The code before every remembered step.
     base_code: i16,
@@ -55,6 +60,19 @@ impl DacChannel {
             codes: f64::from(code) - f64::from(self.code),
         });
         self.code = code;
+    }
+
+    /// Whether the channel can be what `set` makes: finite step times, whole step sizes that
+    /// add up from the base code to the code. A saved channel that is not is corrupt.
+    pub fn is_consistent(&self) -> bool {
+        let mut code = f64::from(self.base_code);
+        for step in &self.steps {
+            if !step.time_s.is_finite() || step.codes.fract() != 0.0 {
+                return false;
+            }
+            code += step.codes;
+        }
+        code == f64::from(self.code)
     }
 
     /// Whether the output may still be disturbed by a step at `t` (a step within 50 time

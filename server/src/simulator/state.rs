@@ -55,6 +55,7 @@ pub struct SimShared {
     truth: Truth,
     state: Mutex<SimState>,
     fault_added: Notify,
+    world_changed: Notify,
 }
 
 impl SimShared {
@@ -79,6 +80,7 @@ impl SimShared {
             truth,
             state: Mutex::new(state),
             fault_added: Notify::new(),
+            world_changed: Notify::new(),
         })
     }
 
@@ -113,6 +115,17 @@ impl SimShared {
     /// Waits until a fault is armed.
     pub async fn fault_added(&self) {
         self.fault_added.notified().await;
+    }
+
+    /// Says that what a saved state keeps (`persist`) may have changed: an instrument
+    /// command was obeyed, or the sensor was moved.
+    pub fn mark_changed(&self) {
+        self.world_changed.notify_one();
+    }
+
+    /// Waits until [`Self::mark_changed`] (a change made while nobody waited is not lost).
+    pub async fn world_changed(&self) {
+        self.world_changed.notified().await;
     }
 
     /// Takes a requested hang-up.
@@ -150,6 +163,10 @@ impl SimShared {
         now: Instant,
     ) -> Vec<u8> {
         let t = self.clock.at(now);
+        if !commands.is_empty() {
+            // Most commands change nothing that is saved; saving after each is still cheap.
+            self.mark_changed();
+        }
         let mut out = Vec::new();
         for command in commands {
             let SimState {
