@@ -20,6 +20,9 @@ use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::{DATABASE_FILE, SqliteStorage, Storage};
 use crate::{AppState, app, bridge};
 
+/// The simulator's saved world, in `<data-dir>/simulator/`.
+pub const SIMULATOR_STATE_FILE: &str = "state.json";
+
 /// Structured logs on stderr; `RUST_LOG` overrides the default level.
 pub fn init_logging() {
     let filter = EnvFilter::try_from_default_env()
@@ -37,7 +40,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
 
     let mut router_extra = None;
     // Kept alive for as long as the server runs: dropping it stops the simulation.
-    let mut _simulator = None;
+    let mut sim_handle = None;
     let (lemi_port, reference_port) = if args.simulate {
         let sim = start_simulator(&args).await?;
         let lemi = sim.lemi_pty_path().display().to_string();
@@ -52,7 +55,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             ReferenceStore::default()
                 .with_clock(Arc::new(move || simulator::clock::utc_of(clock.now_s()))),
         );
-        _simulator = Some(sim);
+        sim_handle = Some(sim);
         (Some(lemi), Some(gsm))
     } else {
         (args.port.clone(), args.reference_port.clone())
@@ -118,7 +121,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     // One line on stdout that scripts and tests can wait for.
     println!("taratura listening on http://{local}");
-    axum::serve(listener, router)
+    let served = axum::serve(listener, router)
         .with_graceful_shutdown(async move {
             tokio::select! {
                 _ = interrupt.recv() => {}
@@ -127,7 +130,12 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             tracing::info!("shutting down");
         })
         .await
-        .context("HTTP server failed")
+        .context("HTTP server failed");
+    // Waited for, not just dropped: its last save records the exact time it stopped.
+    if let Some(sim) = sim_handle.take() {
+        sim.shutdown().await;
+    }
+    served
 }
 
 async fn simulator_access(
@@ -156,7 +164,8 @@ async fn simulator_access(
     }
 }
 
-/// The built-in simulator on ptys, its links in `<data-dir>/simulator/`.
+/// The built-in simulator on ptys, its links in `<data-dir>/simulator/`, its world saved in
+/// `<data-dir>/simulator/state.json`: a restarted server finds the instrument as it left it.
 async fn start_simulator(args: &ServeArgs) -> anyhow::Result<SimulatorHandle> {
     let truth = match &args.sim_truth {
         Some(path) => Truth::load(path)?,
@@ -169,6 +178,7 @@ async fn start_simulator(args: &ServeArgs) -> anyhow::Result<SimulatorHandle> {
         truth,
         seed: args.sim_seed.unwrap_or(1),
         rate_hz: args.sim_rate,
+        state_file: Some(link_dir.join(SIMULATOR_STATE_FILE)),
         link_dir,
         start_time: None,
     };

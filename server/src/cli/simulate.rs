@@ -36,6 +36,10 @@ pub struct SimulateArgs {
     /// Folder of the stable pty links (default: the temporary directory).
     #[arg(long)]
     pub link_dir: Option<PathBuf>,
+    /// Save the simulated world (coefficients in flash, DACs, acquisition, sensor orientation,
+    /// time) to this file and resume from it on the next start.
+    #[arg(long)]
+    pub state_file: Option<PathBuf>,
     /// Print the truth in use (the defaults, or --truth with its defaults filled in) as TOML
     /// and exit: a starting point for a truth file.
     #[arg(long)]
@@ -52,6 +56,7 @@ pub fn config_from_args(args: &SimulateArgs) -> anyhow::Result<SimConfig> {
         truth,
         seed: args.seed,
         rate_hz: args.rate,
+        state_file: args.state_file.clone(),
         ..SimConfig::default()
     };
     if let Some(dir) = &args.link_dir {
@@ -142,6 +147,7 @@ mod tests {
         assert_eq!(config.rate_hz, 1.0);
         assert_eq!(config.seed, 1);
         assert_eq!(config.truth, Truth::default());
+        assert_eq!(config.state_file, None);
         let dir = tempfile::tempdir().expect("temp dir");
         let truth = dir.path().join("truth.toml");
         std::fs::write(&truth, "[site]\nf_nt = 47123.0\n").expect("write");
@@ -156,12 +162,15 @@ mod tests {
             "/tmp/x",
             "--control",
             "127.0.0.1:9999",
+            "--state-file",
+            "/tmp/x/state.json",
         ]);
         assert_eq!(args.control.port(), 9999);
         let config = config_from_args(&args).expect("valid");
         assert_eq!(config.truth.site.f_nt, 47_123.0);
         assert_eq!((config.rate_hz, config.seed), (10.0, 42));
         assert_eq!(config.link_dir, PathBuf::from("/tmp/x"));
+        assert_eq!(config.state_file, Some(PathBuf::from("/tmp/x/state.json")));
     }
 
     #[test]

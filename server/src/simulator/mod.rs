@@ -69,8 +69,11 @@ pub struct SimConfig {
     /// Where the stable symlinks `taratura-sim-lemi025` and `taratura-sim-gsm90` go (default
     /// the system's temporary directory; give each simultaneous simulator its own).
     pub link_dir: PathBuf,
-    /// Virtual time at start (default now).
+    /// Virtual time at start (default now; a resumed state's time if that is later).
     pub start_time: Option<DateTime<Utc>>,
+    /// Where the world is saved and resumed from ([`persist`]); `None`: every start is a
+    /// fresh instrument.
+    pub state_file: Option<PathBuf>,
 }
 
 impl Default for SimConfig {
@@ -81,6 +84,7 @@ impl Default for SimConfig {
             rate_hz: 1.0,
             link_dir: std::env::temp_dir(),
             start_time: None,
+            state_file: None,
         }
     }
 }
@@ -152,8 +156,17 @@ pub async fn start(config: SimConfig) -> anyhow::Result<SimulatorHandle> {
             config.link_dir.display()
         )
     })?;
-    let clock = VirtualClock::new(config.start_time.unwrap_or_else(Utc::now), config.rate_hz);
+    let resumed = config
+        .state_file
+        .as_deref()
+        .and_then(|path| persist::load(path, &config.truth).into_resumed());
+    let start_time =
+        persist::resume_time(resumed.as_ref(), config.start_time.unwrap_or_else(Utc::now));
+    let clock = VirtualClock::new(start_time, config.rate_hz);
     let shared = Arc::new(SimShared::new(config.truth, config.seed, clock)?);
+    if let Some(world) = resumed {
+        world.apply(&mut shared.lock());
+    }
     let lemi = ServedPort::open(PortRole::Lemi025, &config.link_dir)
         .context("cannot open the LEMI-025 pseudo-terminal")?;
     let gsm = ServedPort::open(PortRole::Gsm90, &config.link_dir)
@@ -161,10 +174,17 @@ pub async fn start(config: SimConfig) -> anyhow::Result<SimulatorHandle> {
     let control = SimControl::with_ports(shared.clone(), lemi.stats.clone(), gsm.stats.clone());
     let (lemi_link, gsm_link) = (lemi.link_path(), gsm.link_path());
     let cancel = CancellationToken::new();
-    let tasks = vec![
+    let mut tasks = vec![
         tokio::spawn(lemi.serve(shared.clone(), cancel.clone())),
-        tokio::spawn(gsm.serve(shared, cancel.clone())),
+        tokio::spawn(gsm.serve(shared.clone(), cancel.clone())),
     ];
+    if let Some(path) = config.state_file {
+        tasks.push(tokio::spawn(persist::keep_saved(
+            shared,
+            path,
+            cancel.clone(),
+        )));
+    }
     Ok(SimulatorHandle {
         control,
         lemi_link,
