@@ -232,3 +232,110 @@ async fn mounts_under_a_prefix_in_a_stateful_router() {
     let state: Value = serde_json::from_slice(&bytes).expect("JSON");
     assert_eq!(state["seed"], json!(5));
 }
+
+#[tokio::test]
+async fn an_arbitrary_orientation_is_set_exactly_by_matrix_or_angles() {
+    let control = control();
+    // Tilted and turned off any preset: the state's matrix, posted back, is where it was.
+    call(
+        &control,
+        "POST",
+        "/rotate",
+        Some(json!({"axis": "x", "degrees": 33})),
+    )
+    .await;
+    let (_, turned) = call(
+        &control,
+        "POST",
+        "/tilt",
+        Some(json!({"about": "y", "arcmin": 7})),
+    )
+    .await;
+    let matrix = turned["orientation"]["matrix"].clone();
+    call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"preset": "z_parallel"})),
+    )
+    .await;
+    let (status, state) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({ "matrix": matrix })),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    assert_eq!(state["orientation"]["matrix"], matrix);
+    assert_eq!(state["orientation"]["preset"], Value::Null);
+    for axis in 0..3 {
+        let (now, then) = (
+            number(&state["sensor_field_nt"][axis]),
+            number(&turned["sensor_field_nt"][axis]),
+        );
+        // The field itself varies a little between the two calls.
+        assert!((now - then).abs() < 1e-3, "axis {axis}: {now} vs {then}");
+    }
+
+    // X along F by angles: yaw D (3°), pitch −I (57°) lowers X onto F.
+    let (status, state) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"euler_deg": {"yaw": 3, "pitch": -57, "roll": 0}})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    assert!(number(&state["orientation"]["angle_to_f_deg"][0]) < 1e-6);
+}
+
+#[tokio::test]
+async fn a_bad_orientation_is_refused_and_named() {
+    let control = control();
+    let (status, error) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"matrix": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    assert!(
+        error["error"]
+            .as_str()
+            .expect("message")
+            .starts_with("matrix is not a rotation"),
+        "{error}"
+    );
+    for (body, expected) in [
+        (
+            json!({"preset": "meridian", "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}),
+            "give exactly one of preset, matrix or euler_deg",
+        ),
+        (json!({}), "give exactly one of preset, matrix or euler_deg"),
+        (
+            json!({"euler_deg": {"yaw": 0, "pitch": 0, "roll": 0}, "hand_error_arcmin": 2}),
+            "hand_error_arcmin goes with a preset: matrix and euler_deg set the sensor exactly",
+        ),
+    ] {
+        let (status, error) = call(&control, "POST", "/orientation", Some(body)).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(error["error"], json!(expected));
+    }
+    let (status, error) = call(
+        &control,
+        "POST",
+        "/orientation",
+        Some(json!({"matrix": [[1, 0, 0], [0, 1, 0]]})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        error["error"].as_str().expect("message").contains("matrix"),
+        "{error}"
+    );
+    // The sensor did not move.
+    let (_, state) = call(&control, "GET", "/state", None).await;
+    assert_eq!(state["orientation"]["preset"], json!("meridian"));
+}

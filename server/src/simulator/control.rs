@@ -16,7 +16,7 @@ use super::commands::ReaderCounters;
 use super::faults::{Fault, FaultError, FaultStatus};
 use super::field::ActiveStorm;
 use super::firmware::{CommandLogEntry, FirmwareCounters};
-use super::orientation::OrientationPreset;
+use super::orientation::{Orientation, OrientationError, OrientationPreset};
 use super::pty::{PortStats, PortStatus};
 use super::state::SimShared;
 use super::truth::{Storm, Truth, TruthError};
@@ -32,6 +32,26 @@ pub enum ControlError {
     Fault(#[from] FaultError),
     #[error("storm {0}")]
     Storm(String),
+    #[error(transparent)]
+    Orientation(#[from] OrientationError),
+}
+
+/// An absolute orientation of the sensor, not necessarily a preset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Attitude {
+    /// Body → NED rotation matrix, rows (as [`OrientationStatus::matrix`] reports it).
+    Matrix([[f64; 3]; 3]),
+    /// Tait–Bryan angles, z-y-x ([`Orientation::from_euler_deg`]).
+    EulerDeg(EulerDeg),
+}
+
+/// Yaw about the vertical, then pitch about the sensor's Y, then roll about its X (degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EulerDeg {
+    pub yaw: f64,
+    pub pitch: f64,
+    pub roll: f64,
 }
 
 /// Start or end a storm. Missing numbers take the truth's storm, else [`Storm::default`].
@@ -169,6 +189,20 @@ impl SimControl {
             .lock()
             .model
             .set_preset(preset, hand_error_arcmin.map(f64::abs));
+        self.shared.mark_changed();
+        Ok(self.state())
+    }
+
+    /// Sets the sensor to an arbitrary absolute orientation, exactly (no hand error: whoever
+    /// gives a matrix says where the sensor is).
+    pub fn set_attitude(&self, attitude: Attitude) -> Result<SimSnapshot, ControlError> {
+        let orientation = match attitude {
+            Attitude::Matrix(rows) => Orientation::from_matrix(rows, None)?,
+            Attitude::EulerDeg(angles) => {
+                Orientation::from_euler_deg(angles.yaw, angles.pitch, angles.roll)?
+            }
+        };
+        self.shared.lock().model.set_orientation(orientation);
         self.shared.mark_changed();
         Ok(self.state())
     }

@@ -7,6 +7,7 @@
 //! | GET | `/state` | | [`SimSnapshot`] |
 //! | GET | `/truth` | | [`Truth`] |
 //! | POST | `/orientation` | `{"preset": "z_parallel", "hand_error_arcmin": 0}` (the second key optional) | state |
+//! | POST | `/orientation` | `{"matrix": [[1,0,0],[0,1,0],[0,0,1]]}` (body → NED rows, as the state's `orientation.matrix`; within 1e-5 of a rotation) or `{"euler_deg": {"yaw": 3, "pitch": -57, "roll": 0}}` (z-y-x): exactly there, no hand error | state |
 //! | POST | `/rotate` | `{"axis": "z", "degrees": 180}` | state |
 //! | POST | `/tilt` | `{"about": "x", "arcmin": 2.5}` | state |
 //! | POST | `/storm` | `{"on": true, "amplitude_nt": -400, "duration_s": 3600}` (numbers optional) | state |
@@ -26,7 +27,7 @@ use serde::de::DeserializeOwned;
 use serde_json::json;
 use taratura_shared::Axis;
 
-use super::control::{ControlError, SimControl, SimSnapshot, StormRequest};
+use super::control::{Attitude, ControlError, EulerDeg, SimControl, SimSnapshot, StormRequest};
 use super::faults::Fault;
 use super::orientation::OrientationPreset;
 use super::truth::Truth;
@@ -44,12 +45,45 @@ pub fn control_router(control: SimControl) -> Router {
         .with_state(control)
 }
 
+/// A preset (set by hand, with a hand error), or an absolute orientation (set exactly).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct OrientationRequest {
-    preset: OrientationPreset,
+    #[serde(default)]
+    preset: Option<OrientationPreset>,
     #[serde(default)]
     hand_error_arcmin: Option<f64>,
+    #[serde(default)]
+    matrix: Option<[[f64; 3]; 3]>,
+    #[serde(default)]
+    euler_deg: Option<EulerDeg>,
+}
+
+/// What an [`OrientationRequest`] asks for.
+enum OrientationChoice {
+    Preset(OrientationPreset, Option<f64>),
+    Absolute(Attitude),
+}
+
+impl OrientationRequest {
+    /// The one thing asked for, or why the request is ambiguous.
+    fn choice(self) -> Result<OrientationChoice, String> {
+        let absolute = match (self.preset, self.matrix, self.euler_deg) {
+            (Some(preset), None, None) => {
+                return Ok(OrientationChoice::Preset(preset, self.hand_error_arcmin));
+            }
+            (None, Some(rows), None) => Attitude::Matrix(rows),
+            (None, None, Some(angles)) => Attitude::EulerDeg(angles),
+            _ => return Err("give exactly one of preset, matrix or euler_deg".to_owned()),
+        };
+        if self.hand_error_arcmin.is_some() {
+            return Err(
+                "hand_error_arcmin goes with a preset: matrix and euler_deg set the sensor exactly"
+                    .to_owned(),
+            );
+        }
+        Ok(OrientationChoice::Absolute(absolute))
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -96,10 +130,17 @@ async fn post_orientation(
     State(control): State<SimControl>,
     request: Result<Json<OrientationRequest>, JsonRejection>,
 ) -> Response {
-    match body(request) {
-        Ok(request) => answer(control.set_orientation(request.preset, request.hand_error_arcmin)),
-        Err(response) => response,
-    }
+    let choice = match body(request).map(OrientationRequest::choice) {
+        Ok(Ok(choice)) => choice,
+        Ok(Err(message)) => return error(StatusCode::UNPROCESSABLE_ENTITY, message),
+        Err(response) => return response,
+    };
+    answer(match choice {
+        OrientationChoice::Preset(preset, hand_error) => {
+            control.set_orientation(preset, hand_error)
+        }
+        OrientationChoice::Absolute(attitude) => control.set_attitude(attitude),
+    })
 }
 
 async fn post_rotate(
