@@ -153,7 +153,15 @@ impl<'a> Operator<'a> {
                 Some(e) => panic!("record failed: {e}"),
             }
         }
-        panic!("the axis did not null within ±1 nT");
+        let view = self.view().await;
+        let notes: Vec<String> = view["events"]
+            .as_array()
+            .map(|e| e.iter().rev().take(12).map(|e| format!("{} {}", e["note"], e["event"]["event"])).collect())
+            .unwrap_or_default();
+        panic!(
+            "the axis did not null within ±1 nT; last error {}, checks {}, latest entries {notes:#?}",
+            view["last_error"], view["checks"]
+        );
     }
 
     /// Runs every step from wherever the session is until it is done (part 3 skipped).

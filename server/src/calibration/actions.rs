@@ -32,6 +32,8 @@ pub enum Accepted {
 pub enum Long {
     Record,
     Null,
+    /// A part-1 confirmation that first waits for a DAC change to settle.
+    Align,
     Orient,
     Write {
         confirm_changed: bool,
@@ -48,7 +50,7 @@ impl Long {
         match self {
             Long::Record => "record",
             Long::Null => "null",
-            Long::Orient => "confirm",
+            Long::Align | Long::Orient => "confirm",
             Long::Write { .. } => "write",
             Long::Prepare => "prepare",
             Long::Restore => "restore",
@@ -60,7 +62,7 @@ impl Long {
         match self {
             Long::Record => Some(CalibrationAction::Record),
             Long::Null => Some(CalibrationAction::Null),
-            Long::Orient => Some(CalibrationAction::Confirm),
+            Long::Align | Long::Orient => Some(CalibrationAction::Confirm),
             Long::Write { confirm_changed } => Some(CalibrationAction::Write { confirm_changed }),
             Long::Prepare | Long::Restore => None,
         }
@@ -110,10 +112,23 @@ pub async fn act(
     let step = record.procedure.current_step_id();
     let time = instrument_now(session);
     match (&action, step) {
-        (CalibrationAction::Confirm, StepId::Align { axis, position }) => {
-            confirm_alignment(session, user, axis, position).await?;
-            after_change(session, user).await;
-            Ok(Accepted::Done)
+        (CalibrationAction::Confirm, StepId::Align { .. }) => {
+            precheck(session, &record.procedure, step)?;
+            // A DAC change (the other axes just set to 0) must settle before the transverse
+            // readings say anything about the mounting.
+            let settling = record.procedure.config().tolerances.settling_s;
+            let settled = session
+                .last_change()
+                .await
+                .is_none_or(|c| c + super::measure::seconds(settling) <= time);
+            if settled {
+                confirm_alignment(session, user).await?;
+                after_change(session, user).await;
+                Ok(Accepted::Done)
+            } else {
+                spawn(session, user, Long::Align).await?;
+                Ok(Accepted::Running)
+            }
         }
         (CalibrationAction::Confirm, StepId::K2Orient) => {
             spawn(session, user, Long::Orient).await?;
@@ -218,12 +233,11 @@ fn precheck(
 }
 
 /// Confirms a part-1 mounting on a fresh frame: the sensor may have just been turned.
-async fn confirm_alignment(
-    session: &Arc<ActiveSession>,
-    user: &str,
-    axis: taratura_shared::Axis,
-    position: taratura_shared::procedure::Position,
-) -> Result<(), ApiError> {
+async fn confirm_alignment(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiError> {
+    let StepId::Align { axis, position } = session.record().await.procedure.current_step_id()
+    else {
+        return Err(ApiError::Conflict("the step is no alignment".into()));
+    };
     let instrument = session.state.instrument()?;
     let mut tap = super::frames::FrameTap::new(instrument);
     let fresh = tap.next().await.map_err(stream_error)?;
@@ -390,6 +404,10 @@ async fn run(session: &Arc<ActiveSession>, user: &str, long: Long) -> Result<(),
     match long {
         Long::Record => measure::record(session, user).await,
         Long::Null => measure::null(session, user).await,
+        Long::Align => {
+            measure::settle(session).await?;
+            confirm_alignment(session, user).await
+        }
         Long::Orient => measure::orient(session, user).await,
         Long::Write { confirm_changed } => write::write(session, user, confirm_changed).await,
         Long::Prepare => prepare(session, user).await,

@@ -68,7 +68,7 @@ impl Window {
     }
 }
 
-fn seconds(s: f64) -> TimeDelta {
+pub(super) fn seconds(s: f64) -> TimeDelta {
     TimeDelta::microseconds((s * 1e6).round() as i64)
 }
 
@@ -87,6 +87,9 @@ async fn read_window(
     let mut settle_from = session.last_change().await.unwrap_or(second.time);
     let mut dac = second.dac;
     let mut samples = Vec::new();
+    // Fixed once the first settled frame is seen: a window whose settling ended before the
+    // stream was read starts at the first frame read, not in the past.
+    let mut window_start: Option<DateTime<Utc>> = None;
     loop {
         if second.dac != dac {
             if !samples.is_empty() {
@@ -98,17 +101,19 @@ async fn read_window(
             // Changed while settling (by another command): settle again from here.
             dac = second.dac;
             settle_from = second.time;
+            window_start = None;
             session.mark_change(second.time).await;
         }
-        let start = settle_from + seconds(settling_s);
-        let end = start + seconds(window_s);
-        if second.end() <= start {
-            let wait = (start - second.end()).as_seconds_f64();
+        let settled_at = settle_from + seconds(settling_s);
+        if second.end() <= settled_at {
+            let wait = (settled_at - second.end()).as_seconds_f64();
             let settled = (settling_s - wait).clamp(0.0, settling_s);
             progress
                 .report(session, &format!("{phase}: settling"), settled, wait)
                 .await;
         } else {
+            let start = *window_start.get_or_insert(settled_at.max(second.time));
+            let end = start + seconds(window_s);
             samples.extend(
                 second
                     .samples
@@ -118,18 +123,34 @@ async fn read_window(
             );
             let covered = (second.end().min(end) - start).as_seconds_f64();
             progress
-                .report(
-                    session,
-                    &format!("{phase}: averaging"),
-                    settling_s + covered,
-                    0.0,
-                )
+                .report(session, &format!("{phase}: averaging"), settling_s + covered, 0.0)
                 .await;
             if second.end() >= end && !samples.is_empty() {
                 return Ok(Window { samples, dac });
             }
         }
         second = tap.next().await.map_err(stream_error)?;
+    }
+}
+
+/// Waits until the last change has settled (no window read).
+pub async fn settle(session: &ActiveSession) -> Result<(), ApiError> {
+    let t = session.record().await.procedure.config().tolerances.clone();
+    let mut tap = instrument(session)?;
+    let progress = Progress::new(t.settling_s);
+    let Some(change) = session.last_change().await else {
+        return Ok(());
+    };
+    let until = change + seconds(t.settling_s);
+    loop {
+        let second = tap.next().await.map_err(stream_error)?;
+        if second.time >= until {
+            return Ok(());
+        }
+        let wait = (until - second.time).as_seconds_f64();
+        progress
+            .report(session, "settling", t.settling_s - wait, wait)
+            .await;
     }
 }
 

@@ -99,7 +99,10 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
         let long = match pending.action {
             CalibrationAction::Record => Long::Record,
             CalibrationAction::Null => Long::Null,
-            CalibrationAction::Confirm => Long::Orient,
+            CalibrationAction::Confirm => match step {
+                taratura_shared::procedure::StepId::Align { .. } => Long::Align,
+                _ => Long::Orient,
+            },
             CalibrationAction::Write { confirm_changed } => Long::Write { confirm_changed },
             other => {
                 tracing::warn!(
