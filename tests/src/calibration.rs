@@ -116,6 +116,7 @@ impl<'a> Operator<'a> {
     /// Mounts the sensor as the step asks (the simulator's presets, set by hand with its hand
     /// error), then confirms; re-mounts when the hand was too far off (transverse > 100 nT).
     pub async fn mount_and_confirm(&mut self, preset: &str) -> Value {
+        let mut reasons = Vec::new();
         for _ in 0..8 {
             let (code, answer) = self
                 .api
@@ -128,13 +129,15 @@ impl<'a> Operator<'a> {
                 if view["last_error"].is_null() {
                     return view;
                 }
+                reasons.push(view["last_error"].to_string());
             } else {
                 assert_eq!(code, 409, "confirm: {answer}");
                 let message = answer["error"].as_str().unwrap_or_default();
                 assert!(message.contains("transverse"), "confirm refused: {message}");
+                reasons.push(message.to_string());
             }
         }
-        panic!("could not mount the sensor {preset} within ±100 nT in 8 tries");
+        panic!("could not mount the sensor {preset} within ±100 nT in 8 tries: {reasons:#?}");
     }
 
     /// Nulls until a record is accepted (a record refused for the ±1 nT null nulls again).
@@ -156,7 +159,13 @@ impl<'a> Operator<'a> {
         let view = self.view().await;
         let notes: Vec<String> = view["events"]
             .as_array()
-            .map(|e| e.iter().rev().take(12).map(|e| format!("{} {}", e["note"], e["event"]["event"])).collect())
+            .map(|e| {
+                e.iter()
+                    .rev()
+                    .take(12)
+                    .map(|e| format!("{} {}", e["note"], e["event"]["event"]))
+                    .collect()
+            })
             .unwrap_or_default();
         panic!(
             "the axis did not null within ±1 nT; last error {}, checks {}, latest entries {notes:#?}",
@@ -166,35 +175,46 @@ impl<'a> Operator<'a> {
 
     /// Runs every step from wherever the session is until it is done (part 3 skipped).
     pub async fn run_to_end(&mut self) -> Value {
+        self.run_until(|_| false).await
+    }
+
+    /// Runs steps until `stop(view)` holds before a step (or the session ends); returns the
+    /// view at that point.
+    pub async fn run_until(&mut self, stop: impl Fn(&Value) -> bool) -> Value {
         loop {
             let view = self.idle().await;
-            if view["status"] != "active" {
+            if view["status"] != "active" || stop(&view) {
                 return view;
             }
-            let step = step_tag(&view);
-            match step.as_str() {
-                "field_stability" | "reference_field" | "k2_baseline" | "k2_measure" => {
-                    self.must(json!({"action": "record"})).await;
-                }
-                "align" => {
-                    let axis = step_axis(&view).expect("an axis");
-                    let position = view["step"]["id"]["position"].as_str().unwrap_or_default();
-                    self.mount_and_confirm(&format!("{axis}_{position}")).await;
-                }
-                "null" => {
-                    self.null_and_record().await;
-                }
-                "write_k1" | "write_k2" => {
-                    self.must(json!({"action": "write"})).await;
-                }
-                "k2_orient" => {
-                    self.mount_and_confirm("meridian").await;
-                }
-                "comparison" => {
-                    self.must(json!({"action": "skip"})).await;
-                }
-                other => panic!("unexpected step {other}: {}", view["step"]),
+            self.do_step(&view).await;
+        }
+    }
+
+    /// Does what the current step asks, as an operator would.
+    pub async fn do_step(&mut self, view: &Value) {
+        let step = step_tag(view);
+        match step.as_str() {
+            "field_stability" | "reference_field" | "k2_baseline" | "k2_measure" => {
+                self.must(json!({"action": "record"})).await;
             }
+            "align" => {
+                let axis = step_axis(view).expect("an axis");
+                let position = view["step"]["id"]["position"].as_str().unwrap_or_default();
+                self.mount_and_confirm(&format!("{axis}_{position}")).await;
+            }
+            "null" => {
+                self.null_and_record().await;
+            }
+            "write_k1" | "write_k2" => {
+                self.must(json!({"action": "write"})).await;
+            }
+            "k2_orient" => {
+                self.mount_and_confirm("meridian").await;
+            }
+            "comparison" => {
+                self.must(json!({"action": "skip"})).await;
+            }
+            other => panic!("unexpected step {other}: {}", view["step"]),
         }
     }
 }

@@ -113,7 +113,11 @@ pub async fn act(
     let time = instrument_now(session);
     match (&action, step) {
         (CalibrationAction::Confirm, StepId::Align { .. }) => {
-            precheck(session, &record.procedure, step)?;
+            // The sensor has just been turned: check on a frame that came after the request.
+            let instrument = session.state.instrument()?;
+            let mut tap = super::frames::FrameTap::new(instrument);
+            let fresh = tap.next().await.map_err(stream_error)?.observation();
+            check_on(&record.procedure, step, &fresh)?;
             // A DAC change (the other axes just set to 0) must settle before the transverse
             // readings say anything about the mounting.
             let settling = record.procedure.config().tolerances.settling_s;
@@ -218,8 +222,17 @@ fn precheck(
             "no frame from the instrument yet: nothing to measure".into(),
         ));
     };
+    check_on(procedure, step, &observation)
+}
+
+/// The step's live checks on `observation`, but for the null reading (judged on its window).
+fn check_on(
+    procedure: &taratura_shared::procedure::Procedure,
+    step: StepId,
+    observation: &taratura_shared::procedure::Observation,
+) -> Result<(), ApiError> {
     let failed: Vec<PreconditionStatus> = procedure
-        .check(&observation)
+        .check(observation)
         .into_iter()
         .filter(|s| !s.ok)
         .filter(|s| !matches!(s.precondition, Precondition::NullReading { .. }))

@@ -123,7 +123,12 @@ async fn read_window(
             );
             let covered = (second.end().min(end) - start).as_seconds_f64();
             progress
-                .report(session, &format!("{phase}: averaging"), settling_s + covered, 0.0)
+                .report(
+                    session,
+                    &format!("{phase}: averaging"),
+                    settling_s + covered,
+                    0.0,
+                )
                 .await;
             if second.end() >= end && !samples.is_empty() {
                 return Ok(Window { samples, dac });

@@ -1,0 +1,140 @@
+//! `kill -9` of the server in the middle of a calibration, then a restart on the same data
+//! folder: the session comes back with every completed step, the measurement that was running
+//! starts again from its beginning (never half-applied), and the calibration completes to the
+//! same tolerances. The simulated instrument and sensor mount keep their state across the
+//! crash, as real ones would.
+
+mod calibration_support;
+
+use std::time::Duration;
+
+use calibration_support::{check_against_truth, start_body, truth_file};
+use serde_json::{Value, json};
+use taratura_tests::calibration::{Operator, step_axis, step_tag};
+use taratura_tests::server::TaraturaServer;
+
+const RATE: f64 = 40.0;
+
+async fn ready(admin: &taratura_tests::client::ApiClient) {
+    admin
+        .wait_status(
+            Duration::from_secs(60),
+            "streaming with coefficients",
+            |s| s["recording"] == true && !s["coefficients"].is_null(),
+        )
+        .await;
+}
+
+fn entries(view: &Value) -> Vec<Value> {
+    view["events"].as_array().cloned().unwrap_or_default()
+}
+
+/// Runs a session until `at(view)`, starts `action` (a long one), kills the server while it
+/// runs, restarts it and completes the calibration; checks the resumed session at each turn.
+async fn crash_and_resume(
+    at: impl Fn(&Value) -> bool,
+    nulls: usize,
+    action: Value,
+    kill_after_s: f64,
+    what: &str,
+) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let truth = truth_file(dir.path(), 1.5, 3.0, 40.0);
+    let rate = RATE.to_string();
+    let mut server = TaraturaServer::simulated(RATE, &["--sim-truth", &truth]).await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let (mut op, _) = Operator::start(&admin, start_body(1.5)).await;
+    let id = op.id;
+    let before = op.run_until(&at).await;
+    let step = before["step"]["id"].clone();
+    for _ in 0..nulls {
+        op.must(json!({"action": "null"})).await;
+    }
+    let (code, answer) = op.send(action.clone()).await;
+    assert_eq!(code, 202, "{action}: {answer}");
+    // Inside the measurement (`kill_after_s` of instrument time after it started).
+    tokio::time::sleep(Duration::from_secs_f64(kill_after_s / RATE)).await;
+    let during = op.view().await;
+    assert!(
+        !during["busy"].is_null(),
+        "the {what} is still running when killed"
+    );
+    let completed = entries(&during).len();
+    drop(op);
+    server.kill9().await;
+    eprintln!("{what}: killed at step {step} with {completed} entries (rate {rate})");
+
+    let server = server.restart().await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let mut op = Operator::resume(&admin, id);
+    // The session is there at once, at the same step, with every entry it had on disk.
+    let view = op.view().await;
+    assert_eq!(view["status"], "active", "{view}");
+    assert_eq!(view["step"]["id"], step, "resumed at the step it was at");
+    assert!(
+        entries(&view).len() >= completed,
+        "entries lost: {} < {completed}",
+        entries(&view).len()
+    );
+    assert_eq!(
+        &entries(&view)[..completed],
+        &entries(&during)[..completed],
+        "the history before the crash is unchanged"
+    );
+    // It says so, and the measurement runs again from its beginning (nothing half-applied:
+    // the step is still the one that was being measured).
+    let resumed = op.idle().await;
+    let notes: Vec<String> = entries(&resumed)
+        .iter()
+        .filter_map(|e| e["note"].as_str().map(str::to_string))
+        .collect();
+    assert!(
+        notes.iter().any(|n| n.contains("the server restarted")),
+        "{notes:#?}"
+    );
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("starts again from its beginning")),
+        "{notes:#?}"
+    );
+    assert!(resumed["last_error"].is_null(), "{}", resumed["last_error"]);
+    assert_ne!(
+        resumed["step"]["id"], step,
+        "the restarted measurement completed its step"
+    );
+
+    // Control is not kept across a restart: the operator takes it again and goes on.
+    let (code, _) = admin.post("/api/control/take", json!({})).await;
+    assert_eq!(code, 200);
+    let view = op.run_to_end().await;
+    assert_eq!(view["status"], "done", "{view}");
+    let figures = check_against_truth(&admin, &view).await;
+    eprintln!("{what}, after kill -9 and restart:\n{figures}");
+}
+
+#[tokio::test]
+async fn kill_9_in_the_middle_of_part_1_resumes_and_completes() {
+    crash_and_resume(
+        |view| step_tag(view) == "null" && step_axis(view).as_deref() == Some("x"),
+        3,
+        json!({"action": "record"}),
+        40.0,
+        "part 1 reading window of X",
+    )
+    .await;
+}
+
+#[tokio::test]
+async fn kill_9_in_the_middle_of_a_k2_measurement_resumes_and_completes() {
+    crash_and_resume(
+        |view| step_tag(view) == "k2_measure" && step_axis(view).as_deref() == Some("y"),
+        0,
+        json!({"action": "record"}),
+        150.0,
+        "K2 measurement of Y",
+    )
+    .await;
+}
