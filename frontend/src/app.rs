@@ -4,21 +4,22 @@ use leptos::prelude::*;
 use leptos_router::components::{A, Route, Router, Routes};
 use leptos_router::path;
 
-use crate::components::UserBar;
+use crate::components::{LanguageSwitch, UserBar};
 use crate::live::LiveFeed;
 use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
 
 /// The pages, in the order of the navigation bar.
 const PAGES: [(&str, &str); 5] = [
-    ("/", "Live"),
-    ("/calibrate", "Calibrate"),
-    ("/coefficients", "Coefficients"),
-    ("/history", "History"),
-    ("/compare", "Compare"),
+    ("/", "nav.live"),
+    ("/calibrate", "nav.calibrate"),
+    ("/coefficients", "nav.coefficients"),
+    ("/history", "nav.history"),
+    ("/compare", "nav.compare"),
 ];
 
 #[component]
 pub fn App() -> impl IntoView {
+    crate::i18n::provide_language();
     LiveFeed::provide();
     view! {
         <Router>
@@ -27,9 +28,10 @@ pub fn App() -> impl IntoView {
                 <nav class="pages">
                     {PAGES
                         .into_iter()
-                        .map(|(href, label)| view! { <A href=href exact=true>{label}</A> })
+                        .map(|(href, key)| view! { <A href=href exact=true>{move || crate::i18n::t(key)}</A> })
                         .collect_view()}
                 </nav>
+                <LanguageSwitch />
                 <UserBar />
             </header>
             <main>

@@ -1,11 +1,13 @@
 //! Components shared by several pages, one concern each.
 
 mod health_panel;
+mod language_switch;
 mod status_panel;
 mod user_bar;
 mod variation_chart;
 
 pub use health_panel::HealthPanel;
+pub use language_switch::LanguageSwitch;
 pub use status_panel::StatusPanel;
 pub use user_bar::UserBar;
 pub use variation_chart::VariationChart;
