@@ -394,17 +394,26 @@ pub async fn spawn(session: &Arc<ActiveSession>, user: &str, long: Long) -> Resu
                 .map_err(|e| ApiError::Conflict(e.to_string())),
         )
         .await;
-        session.set_busy(None);
+        // The error is in place before the session stops looking busy: whoever sees it idle
+        // sees how the action ended.
+        session.set_last_error(failed).await;
         if long.pending().is_some()
             && let Err(error) = session.update(|record| record.pending = None).await
         {
             tracing::error!(session = session.id, %error, "cannot clear the pending action");
         }
-        session.set_last_error(failed).await;
-        session.publish().await;
+        // The next step's preparation starts while this action still shows as busy, so no
+        // client sees an idle moment in between and acts too early.
         if result.is_ok() && !matches!(long, Long::Prepare | Long::Restore | Long::Null) {
             after_change(&session, &user).await;
         }
+        if session
+            .busy()
+            .is_some_and(|b| b.action == long.name() && b.started == now)
+        {
+            session.set_busy(None);
+        }
+        session.publish().await;
     });
     *session
         .task

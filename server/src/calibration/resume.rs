@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use taratura_shared::api::{CalibrationAction, InstrumentStatus};
+use taratura_shared::api::{BusyView, CalibrationAction, InstrumentStatus};
 
 use super::actions::{self, Long, instrument_now};
 use super::ops::dac_words;
@@ -18,10 +18,25 @@ pub async fn resume_all(state: &Arc<AppState>) -> anyhow::Result<usize> {
     let count = stored.len();
     for stored in stored {
         let session = ActiveSession::new(state.clone(), stored);
+        // Busy from the first request on: nothing may act on the session before it has
+        // checked the instrument, and a client sees that it is being resumed.
+        session.set_busy(Some(BusyView {
+            action: "resume".into(),
+            phase: "waiting for the instrument after the restart".into(),
+            progress: 0.0,
+            remaining_s: 0.0,
+            settling_remaining_s: 0.0,
+            user: session.record().await.operator,
+            started: chrono::Utc::now(),
+        }));
         state.calibrations.insert(session.clone());
         tracing::info!(session = session.id, "resuming a calibration session");
         tokio::spawn(async move {
-            if let Err(error) = resume(&session).await {
+            let resumed = resume(&session).await;
+            if session.busy().is_some_and(|b| b.action == "resume") {
+                session.set_busy(None);
+            }
+            if let Err(error) = resumed {
                 tracing::error!(session = session.id, %error, "cannot resume the session");
                 session
                     .set_last_error(Some(format!("resuming after the restart failed: {error}")))
@@ -85,17 +100,6 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
     actions::prepare(session, &user).await?;
     if let Some(pending) = record.pending {
         let name = pending.action.name();
-        session
-            .note(
-                &pending.user,
-                instrument_now(session),
-                format!(
-                    "the {name} that was running when the server stopped starts again from its \
-                     beginning"
-                ),
-                |_| {},
-            )
-            .await?;
         let long = match pending.action {
             CalibrationAction::Record => Long::Record,
             CalibrationAction::Null => Long::Null,
@@ -112,8 +116,21 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
                 return Ok(());
             }
         };
+        session
+            .note(
+                &pending.user,
+                instrument_now(session),
+                format!(
+                    "the {name} that was running when the server stopped starts again from its \
+                     beginning"
+                ),
+                |_| {},
+            )
+            .await?;
+        // Takes over the busy state from the resume.
         actions::spawn(session, &pending.user, long).await?;
     } else {
+        session.set_busy(None);
         session.publish().await;
     }
     Ok(())

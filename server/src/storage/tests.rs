@@ -39,6 +39,7 @@ on_both_backends!(
     changing_a_password_ends_the_users_sessions,
     audit_entries_list_newest_first_with_paging,
     snapshots_keep_exact_coefficients_and_def_text,
+    calibrations_keep_their_record_and_history_and_one_active_per_instrument,
 );
 
 fn at(seconds: i64) -> DateTime<Utc> {
@@ -464,4 +465,138 @@ async fn open_names_a_folder_it_cannot_create() {
         .expect_err("parent is a file");
     assert!(matches!(err, StorageError::CreateDir { .. }), "{err}");
     assert!(err.to_string().contains("plain-file"), "{err}");
+}
+
+fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
+    use taratura_shared::api::{CalibrationStatus, InstrumentIdentity};
+    use taratura_shared::procedure::{PerAxis, Procedure, ProcedureConfig};
+    let before = Coefficients::seed_example();
+    let config = ProcedureConfig::new(
+        PerAxis::from_fn(|axis| before.k1(axis)),
+        PerAxis::from_fn(|axis| before.k2(axis)),
+    );
+    super::CalibrationRecord {
+        status: CalibrationStatus::Active,
+        instrument: InstrumentIdentity {
+            model: "LEMI-025".into(),
+            serial_number: Some(serial),
+            station: Some(3),
+            port: "/dev/ttyUSB0".into(),
+        },
+        operator: "anna".into(),
+        started: at(seconds),
+        finished: None,
+        note: Some("first".into()),
+        procedure: Procedure::new(config).expect("valid configuration"),
+        coefficients_before: before,
+        coefficients_now: before,
+        dac_at_start: [1, -2, 3],
+        restore_dac: true,
+        expected_dac: None,
+        pending: None,
+    }
+}
+
+async fn calibrations_keep_their_record_and_history_and_one_active_per_instrument(
+    storage: &dyn Storage,
+) {
+    use taratura_shared::api::{CalibrationEventView, CalibrationStatus};
+    use taratura_shared::procedure::Event;
+
+    let record = calibration(22, 0);
+    let id = storage.create_calibration(&record).await.expect("create");
+    // A second active session for the same instrument is refused, naming the first…
+    match storage.create_calibration(&calibration(22, 10)).await {
+        Err(StorageError::ActiveCalibration {
+            id: active,
+            instrument,
+        }) => {
+            assert_eq!(active, id);
+            assert!(instrument.contains("#22"), "{instrument}");
+        }
+        other => panic!("expected ActiveCalibration, got {other:?}"),
+    }
+    // …another instrument is not.
+    let other = storage
+        .create_calibration(&calibration(23, 20))
+        .await
+        .expect("another instrument");
+
+    let mut next = record.clone();
+    next.procedure
+        .apply(Event::Abort {
+            time: at(30),
+            reason: "test".into(),
+        })
+        .expect("abort");
+    next.status = CalibrationStatus::Aborted;
+    next.finished = Some(at(30));
+    let entry = CalibrationEventView {
+        time: at(30),
+        user: "anna".into(),
+        event: Some(Event::Abort {
+            time: at(30),
+            reason: "test".into(),
+        }),
+        outcome: None,
+        note: Some("why".into()),
+    };
+    storage
+        .append_calibration_entry(id, &entry, &next)
+        .await
+        .expect("append");
+    let stored = storage
+        .get_calibration(id)
+        .await
+        .expect("get")
+        .expect("there");
+    assert_eq!(
+        stored.record, next,
+        "the record is rewritten with the entry"
+    );
+    assert_eq!(stored.entries, vec![entry.clone()]);
+    // Finished, it no longer blocks a new session on its instrument.
+    let third = storage
+        .create_calibration(&calibration(22, 40))
+        .await
+        .expect("after the first ended");
+    let active: Vec<i64> = storage
+        .active_calibrations()
+        .await
+        .expect("active")
+        .iter()
+        .map(|s| s.id)
+        .collect();
+    assert_eq!(active, vec![other, third]);
+    let listed: Vec<i64> = storage
+        .list_calibrations(10)
+        .await
+        .expect("list")
+        .iter()
+        .map(|(id, _)| *id)
+        .collect();
+    assert_eq!(listed, vec![third, other, id], "newest first");
+    // An entry for a session that does not exist changes nothing.
+    assert!(matches!(
+        storage.append_calibration_entry(999, &entry, &next).await,
+        Err(StorageError::UnknownCalibration(999))
+    ));
+    assert!(storage.get_calibration(999).await.expect("get").is_none());
+    // A pending action is kept with the record (what a restart starts again).
+    let mut pending = calibration(23, 20);
+    pending.pending = Some(super::PendingAction {
+        action: taratura_shared::api::CalibrationAction::Record,
+        user: "anna".into(),
+        started: at(50),
+    });
+    storage
+        .update_calibration(other, &pending)
+        .await
+        .expect("update");
+    let back = storage
+        .get_calibration(other)
+        .await
+        .expect("get")
+        .expect("there");
+    assert_eq!(back.record.pending, pending.pending);
 }
