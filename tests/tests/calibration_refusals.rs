@@ -233,3 +233,76 @@ async fn abort_restores_the_dac_codes_of_the_start_unless_told_not_to() {
         "restore_dac false leaves the codes as they are"
     );
 }
+
+/// Every change of an active session reaches every browser on the live stream, observers'
+/// included: the session view as `{"type": "calibration", …}`, with a busy action's progress.
+#[tokio::test]
+async fn the_live_stream_carries_every_change_of_the_session() {
+    use taratura_shared::api::{CalibrationView, LiveMessage};
+
+    let server = TaraturaServer::simulated(RATE, &[]).await;
+    server.add_user("olga", "observer", "observer-password-1");
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let olga = ApiClient::login(&server.base_url, "olga", "observer-password-1").await;
+    let mut live = olga.live().await;
+    let (mut op, _) = Operator::start(&admin, json!({"comparison": false})).await;
+
+    // Collects the observer's calibration messages for `id` until `done` holds for one.
+    async fn until(
+        live: &mut taratura_tests::client::LiveClient,
+        id: i64,
+        done: impl Fn(&CalibrationView) -> bool,
+    ) -> Vec<CalibrationView> {
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+        let mut seen = Vec::new();
+        while tokio::time::Instant::now() < deadline {
+            match live.next(Duration::from_secs(5)).await {
+                Some(LiveMessage::Calibration(view)) if view.id == id => {
+                    let stop = done(&view);
+                    seen.push(*view);
+                    if stop {
+                        return seen;
+                    }
+                }
+                Some(_) => {}
+                None => break,
+            }
+        }
+        panic!(
+            "the live stream did not show the expected change; saw {} views",
+            seen.len()
+        );
+    }
+
+    let first = until(&mut live, op.id, |v| v.status.name() == "active").await;
+    assert_eq!(
+        format!("{:?}", first.last().map(|v| v.step.id)),
+        "Some(FieldStability)"
+    );
+    let (code, _) = op.send(json!({"action": "record"})).await;
+    assert_eq!(code, 202);
+    let views = until(&mut live, op.id, |v| {
+        v.busy.is_none() && format!("{:?}", v.step.id) != "FieldStability"
+    })
+    .await;
+    assert!(
+        views
+            .iter()
+            .any(|v| v.busy.as_ref().is_some_and(|b| b.action == "record")),
+        "the busy record was announced"
+    );
+    let last = views.last().expect("a view");
+    assert!(
+        last.events
+            .iter()
+            .any(|e| e.event.as_ref().is_some_and(|e| e.kind() == "reference_f")),
+        "the applied event is in the announced history"
+    );
+    // What the stream announced is what is stored.
+    let stored = op.view().await;
+    assert_eq!(
+        stored["events"].as_array().map(Vec::len),
+        Some(last.events.len())
+    );
+}

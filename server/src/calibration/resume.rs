@@ -30,6 +30,7 @@ pub async fn resume_all(state: &Arc<AppState>) -> anyhow::Result<usize> {
             started: chrono::Utc::now(),
         }));
         state.calibrations.insert(session.clone());
+        super::session::spawn_ticker(session.clone());
         tracing::info!(session = session.id, "resuming a calibration session");
         tokio::spawn(async move {
             let resumed = resume(&session).await;

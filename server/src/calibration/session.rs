@@ -237,6 +237,26 @@ impl ActiveSession {
     }
 }
 
+/// How often an active session's view goes out when nothing else announces it: the live checks
+/// (transverse readings, the null) change with every frame, and observers follow them.
+const TICK: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Publishes the session's view once a second while it is active and idle (a busy action
+/// publishes its own progress); ends when the session ends or leaves the registry.
+pub fn spawn_ticker(session: Arc<ActiveSession>) {
+    tokio::spawn(async move {
+        loop {
+            tokio::time::sleep(TICK).await;
+            if session.state.calibrations.get(session.id).is_none() {
+                return;
+            }
+            if session.busy().is_none() {
+                session.publish().await;
+            }
+        }
+    });
+}
+
 fn finish(record: &mut CalibrationRecord, status: CalibrationStatus, time: DateTime<Utc>) {
     record.status = status;
     record.finished = Some(time);

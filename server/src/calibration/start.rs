@@ -140,7 +140,9 @@ pub async fn start(
         },
     );
     state.calibrations.insert(session.clone());
+    super::session::spawn_ticker(session.clone());
     tracing::info!(session = id, operator, "calibration session started");
+    session.publish().await;
     actions::after_change(&session, operator).await;
     Ok(session)
 }
