@@ -74,7 +74,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             state.recording = Some(health);
             tracing::info!(dir = %dir.display(), "recording the raw stream as LemiBin");
         }
-        tokio::spawn(read_coefficients_once(instrument.clone()));
+        tokio::spawn(read_coefficients_when_streaming(instrument.clone()));
         state.instrument = Some(instrument);
     } else {
         tracing::warn!("no instrument: start with --port PATH or --simulate");
@@ -206,7 +206,7 @@ impl RecordableFrame for crate::instrument::ReceivedFrame {
 
 /// Once the instrument streams, read its coefficients so that K1 (for the one-step null) and
 /// the stored set are known and shown; as the vendor software does on connecting.
-async fn read_coefficients_once(instrument: InstrumentHandle) {
+async fn read_coefficients_when_streaming(instrument: InstrumentHandle) {
     let mut status = instrument.status_changes();
     loop {
         if status.borrow_and_update().recording {

@@ -60,9 +60,9 @@ impl Long {
     /// The action to start again after a restart, for those that must not be lost.
     fn pending(self) -> Option<CalibrationAction> {
         match self {
-            Long::Record => Some(CalibrationAction::Record),
-            Long::Null => Some(CalibrationAction::Null),
-            Long::Align | Long::Orient => Some(CalibrationAction::Confirm),
+            Long::Record => Some(CalibrationAction::Record {}),
+            Long::Null => Some(CalibrationAction::Null {}),
+            Long::Align | Long::Orient => Some(CalibrationAction::Confirm {}),
             Long::Write { confirm_changed } => Some(CalibrationAction::Write { confirm_changed }),
             Long::Prepare | Long::Restore => None,
         }
@@ -112,7 +112,7 @@ pub async fn act(
     let step = record.procedure.current_step_id();
     let time = instrument_now(session);
     match (&action, step) {
-        (CalibrationAction::Confirm, StepId::Align { .. }) => {
+        (CalibrationAction::Confirm {}, StepId::Align { .. }) => {
             // The sensor has just been turned: check on a frame that came after the request.
             let instrument = session.state.instrument()?;
             let mut tap = super::frames::FrameTap::new(instrument);
@@ -134,16 +134,16 @@ pub async fn act(
                 Ok(Accepted::Running)
             }
         }
-        (CalibrationAction::Confirm, StepId::K2Orient) => {
+        (CalibrationAction::Confirm {}, StepId::K2Orient) => {
             spawn(session, user, Long::Orient).await?;
             Ok(Accepted::Running)
         }
-        (CalibrationAction::Null, StepId::Null { .. }) => {
+        (CalibrationAction::Null {}, StepId::Null { .. }) => {
             spawn(session, user, Long::Null).await?;
             Ok(Accepted::Running)
         }
         (
-            CalibrationAction::Record,
+            CalibrationAction::Record {},
             StepId::FieldStability
             | StepId::Null { .. }
             | StepId::ReferenceField { .. }
@@ -169,7 +169,7 @@ pub async fn act(
             .await?;
             Ok(Accepted::Running)
         }
-        (CalibrationAction::Skip, StepId::Comparison) => {
+        (CalibrationAction::Skip {}, StepId::Comparison) => {
             session
                 .apply(user, time, Event::SkipComparison, None, |_| {})
                 .await

@@ -55,13 +55,45 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
     let instrument = session.state.instrument()?.clone();
     let mut status = instrument.status_changes();
     let ready = |s: &InstrumentStatus| s.recording && s.coefficients.is_some();
+    let record = session.record().await;
+    let mut started_acquisition = false;
     loop {
-        if ready(&status.borrow_and_update()) {
+        let now = status.borrow_and_update().clone();
+        if ready(&now) {
             break;
+        }
+        // Connected but not streaming: acquisition was stopped while the server was down
+        // (or by the crash in the middle of a write's stop/start). The session needs it.
+        if !started_acquisition
+            && !now.recording
+            && matches!(now.link, taratura_shared::api::LinkState::Connected { .. })
+        {
+            tokio::time::sleep(std::time::Duration::from_secs(3)).await;
+            if !instrument.status().recording {
+                started_acquisition = true;
+                let result = super::ops::execute(
+                    session,
+                    &record.operator,
+                    crate::instrument::DriverCommand::Start,
+                    serde_json::json!({"why": "resume after a restart"}),
+                )
+                .await;
+                let text = match &result {
+                    Ok(()) => "acquisition was stopped when the session resumed: started again"
+                        .to_string(),
+                    Err(e) => format!(
+                        "acquisition was stopped when the session resumed, and starting it failed: {e}"
+                    ),
+                };
+                session
+                    .note(&record.operator, chrono::Utc::now(), text, |_| {})
+                    .await?;
+                // The server's start-up read of the coefficients waits for the stream too.
+            }
+            continue;
         }
         status.changed().await?;
     }
-    let record = session.record().await;
     let step = record.procedure.current_step_id();
     let user = record
         .pending
@@ -102,9 +134,9 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
     if let Some(pending) = record.pending {
         let name = pending.action.name();
         let long = match pending.action {
-            CalibrationAction::Record => Long::Record,
-            CalibrationAction::Null => Long::Null,
-            CalibrationAction::Confirm => match step {
+            CalibrationAction::Record {} => Long::Record,
+            CalibrationAction::Null {} => Long::Null,
+            CalibrationAction::Confirm {} => match step {
                 taratura_shared::procedure::StepId::Align { .. } => Long::Align,
                 _ => Long::Orient,
             },

@@ -4,6 +4,7 @@
 use std::sync::{Arc, Mutex, PoisonError};
 
 use chrono::{DateTime, Utc};
+use taratura_shared::api::calibration::LIVE_EVENTS;
 use taratura_shared::api::{
     BusyView, CalibrationEventView, CalibrationStatus, CalibrationView, LiveMessage,
 };
@@ -125,9 +126,14 @@ impl ActiveSession {
         )
     }
 
-    /// Sends the view to every browser.
+    /// Sends the view to every browser (none connected: nothing to build).
     pub async fn publish(&self) {
-        let view = self.view().await;
+        if self.state.live.clients() == 0 {
+            return;
+        }
+        let mut view = self.view().await;
+        let skip = view.events.len().saturating_sub(LIVE_EVENTS);
+        view.events.drain(..skip);
         self.state
             .live
             .publish(&LiveMessage::Calibration(Box::new(view)));
@@ -295,5 +301,6 @@ pub fn view_of(
         dac_at_start: record.dac_at_start,
         restore_dac: record.restore_dac,
         events: entries.to_vec(),
+        events_total: entries.len(),
     }
 }

@@ -585,7 +585,7 @@ async fn calibrations_keep_their_record_and_history_and_one_active_per_instrumen
     // A pending action is kept with the record (what a restart starts again).
     let mut pending = calibration(23, 20);
     pending.pending = Some(super::PendingAction {
-        action: taratura_shared::api::CalibrationAction::Record,
+        action: taratura_shared::api::CalibrationAction::Record {},
         user: "anna".into(),
         started: at(50),
     });

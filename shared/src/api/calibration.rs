@@ -103,12 +103,14 @@ pub struct StartCalibration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "action", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CalibrationAction {
+    // Empty braces, not unit variants: serde ignores unknown keys beside the tag of a unit
+    // variant, and `{"action": "null", "axis": "x"}` must be refused, not null the step's axis.
     /// `align`, `k2_orient`: the sensor is mounted as asked.
-    Confirm,
+    Confirm {},
     /// `null`: the one-step null of the step's axis.
-    Null,
+    Null {},
     /// `field_stability`, `null`, `reference_field`, `k2_baseline`, `k2_measure`: measure.
-    Record,
+    Record {},
     /// `write_k1`, `write_k2`: write what this procedure computed.
     Write {
         /// Write even though the instrument's set changed since the session read it.
@@ -116,7 +118,7 @@ pub enum CalibrationAction {
         confirm_changed: bool,
     },
     /// `comparison`: leave part 3 out.
-    Skip,
+    Skip {},
     /// Go back to `step` and measure it again.
     Remeasure { step: StepId },
     /// Stop the session.
@@ -130,11 +132,11 @@ impl CalibrationAction {
     /// The action's name, as in the JSON.
     pub fn name(&self) -> &'static str {
         match self {
-            CalibrationAction::Confirm => "confirm",
-            CalibrationAction::Null => "null",
-            CalibrationAction::Record => "record",
+            CalibrationAction::Confirm {} => "confirm",
+            CalibrationAction::Null {} => "null",
+            CalibrationAction::Record {} => "record",
             CalibrationAction::Write { .. } => "write",
-            CalibrationAction::Skip => "skip",
+            CalibrationAction::Skip {} => "skip",
             CalibrationAction::Remeasure { .. } => "remeasure",
             CalibrationAction::Abort { .. } => "abort",
         }
@@ -200,8 +202,17 @@ pub struct CalibrationView {
     /// DAC codes at the start (restored at the end when `restore_dac`).
     pub dac_at_start: [i16; 3],
     pub restore_dac: bool,
+    /// The session's history, oldest first. `GET` gives all of it; a live message only the
+    /// newest [`LIVE_EVENTS`] (a reference-F record holds minutes of samples, and observers on
+    /// a mobile link get a view every second).
     pub events: Vec<CalibrationEventView>,
+    /// How many entries the history has in all.
+    #[serde(default)]
+    pub events_total: usize,
 }
+
+/// History entries in a live `calibration` message.
+pub const LIVE_EVENTS: usize = 20;
 
 /// One line of `GET /api/calibrations` (newest first).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
