@@ -7,11 +7,48 @@ use super::ComparisonError;
 /// Fewer pairs than this give a line through every point and a meaningless spread.
 pub const MIN_PAIRS: usize = 3;
 
+/// The tolerance on the scale ratio a calibration aims at by default: |K − 1| ≤ 5·10⁻⁴
+/// (500 ppm).
+pub const DEFAULT_TOLERANCE: f64 = 5e-4;
+
+/// The decimal grids a resolution is looked for on, coarsest first: a series whose values all
+/// sit on 0.01 was rounded to 0.01 (IAGA-2002 writes two decimals).
+const RESOLUTION_GRIDS: [f64; 5] = [1.0, 0.1, 0.01, 0.001, 0.0001];
+
+/// What the statistics need to know beyond the numbers: the resolution each series was
+/// rounded to, and the tolerance on the scale ratio the user cares about.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Precision {
+    /// The quantum the reference values were rounded to (0.01 nT for IAGA-2002); `None`:
+    /// found from the values ([`detect_resolution`]).
+    pub reference_resolution: Option<f64>,
+    /// The same for the candidate.
+    pub candidate_resolution: Option<f64>,
+    /// A scale ratio whose standard error exceeds this (as |K − 1|) is not resolvable.
+    pub tolerance: f64,
+}
+
+impl Default for Precision {
+    fn default() -> Self {
+        Precision {
+            reference_resolution: None,
+            candidate_resolution: None,
+            tolerance: DEFAULT_TOLERANCE,
+        }
+    }
+}
+
 /// How one component of the candidate agrees with the reference.
 ///
 /// Values are in the unit of the element (nT for field components, minutes of arc for an
 /// IAGA `D` column).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+///
+/// Every standard error here is an honest one: it includes the data's resolution (a value
+/// rounded to `q` carries at least `q/√12` of noise, on both series) and the correlation of
+/// the scatter (neighbouring residuals that move together count as fewer independent points).
+/// Fields after `correlation` were added later; records stored before them read back with
+/// zeros, `None` and an empty verdict.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComponentComparison {
     /// Samples present in both series at the same time.
     pub pairs: usize,
@@ -21,11 +58,18 @@ pub struct ComponentComparison {
     pub std_difference: f64,
     /// Least-squares slope of `candidate = ratio · reference + offset`.
     pub scale_ratio: f64,
-    /// Standard error of the scale ratio from the scatter about the line: how well a day of
-    /// data pins the ratio down (a quiet day with small variations pins it down poorly).
-    /// It assumes the scatter is independent of the level; errors in step with it (the
-    /// rounding of a pure scaling to 0.01 nT, a drift that follows the diurnal wave) bias the
-    /// ratio beyond it.
+    /// Standard uncertainty of the scale ratio as an estimate of the true one: how well these
+    /// data pin the ratio down (a quiet day with small variations pins it down poorly).
+    ///
+    /// `√(σ² / Sxx / f + dilution²)` where, per point, `σ²` is the larger of the residual
+    /// variance inflated for correlated residuals and the rounding floor
+    /// `(q_c² + K²·q_r²) / 12` ([`rounding_noise`](Self::rounding_noise)); `Sxx` the spread of
+    /// the reference about its mean; `dilution` the slope's expected shortfall from the
+    /// reference's own rounding ([`scale_ratio_dilution`](Self::scale_ratio_dilution)).
+    /// Residuals correlated in time (drift, a timing offset) or in level (errors in step with
+    /// the level: the rounding of a scaled copy, a non-linearity) are counted as
+    /// [`effective_pairs`](Self::effective_pairs) independent points, from their lag-1
+    /// autocorrelation in time order and in reference-level order, whichever is larger.
     pub scale_ratio_std_error: f64,
     /// Intercept of that line.
     pub offset: f64,
@@ -34,6 +78,53 @@ pub struct ComponentComparison {
     /// Pearson correlation of the two series (1 when the traces overlay up to scale); `None`
     /// when the candidate does not vary.
     pub correlation: Option<f64>,
+    /// The quantum the reference values were rounded to (given, or found from the values;
+    /// 0 when they are exact).
+    #[serde(default)]
+    pub reference_resolution: f64,
+    /// The quantum the candidate values were rounded to.
+    #[serde(default)]
+    pub candidate_resolution: f64,
+    /// The least noise per point rounding leaves on `candidate − ratio · reference`:
+    /// `√((q_c² + K²·q_r²) / 12)`.
+    #[serde(default)]
+    pub rounding_noise: f64,
+    /// The pairs counted as independent after the correlation of the residuals (≤ `pairs`);
+    /// all of them when the rounding floor, taken as independent, sets the error.
+    #[serde(default)]
+    pub effective_pairs: f64,
+    /// The standard error of the old formula, from the scatter about the line alone, assuming
+    /// it independent and the values exact: what the ratio's error would be were the data
+    /// not rounded. Kept to show what the resolution and the correlation add.
+    #[serde(default)]
+    pub scale_ratio_std_error_scatter: f64,
+    /// The expected bias of the least-squares slope from the reference's rounding noise
+    /// (errors in the variable dilute the slope): `−K · n · q_r²/12 / Sxx`, negative; it is
+    /// part of [`scale_ratio_std_error`](Self::scale_ratio_std_error), not subtracted from
+    /// the ratio.
+    #[serde(default)]
+    pub scale_ratio_dilution: f64,
+    /// Standard error of the mean difference, with the same floor `(q_c² + q_r²)/12` and
+    /// correlation.
+    #[serde(default)]
+    pub mean_difference_std_error: f64,
+    /// Range (max − min) of the paired reference values.
+    #[serde(default)]
+    pub reference_span: f64,
+    /// The tolerance on |K − 1| the verdict is made against.
+    #[serde(default)]
+    pub tolerance: f64,
+    /// Whether the scale ratio's standard error is within the tolerance: only then do these
+    /// data say whether the ratio departs from 1 by more than the tolerance.
+    #[serde(default)]
+    pub resolvable: bool,
+    /// The reference span at which the standard error would equal the tolerance, with the
+    /// same noise, number of points and shape of the variation.
+    #[serde(default)]
+    pub span_to_resolve: Option<f64>,
+    /// The verdict in words: `resolved: …` or `not resolvable from these data: …`.
+    #[serde(default)]
+    pub verdict: String,
 }
 
 impl ComponentComparison {
@@ -43,14 +134,42 @@ impl ComponentComparison {
     }
 }
 
-/// Compares paired values: `reference[i]` and `candidate[i]` are the same instant.
-///
-/// Sums are taken about the means (two passes) so that a day of observatory data, with a
-/// baseline of tens of thousands of nT and variations of a few nT, keeps its digits.
+/// Compares paired values: `reference[i]` and `candidate[i]` are the same instant, in time
+/// order. The resolutions are found from the values; the tolerance is the default.
 pub fn compare_pairs(
     element: &str,
     reference: &[f64],
     candidate: &[f64],
+) -> Result<ComponentComparison, ComparisonError> {
+    compare_pairs_with(element, reference, candidate, &Precision::default())
+}
+
+/// The coarsest decimal grid (1, 0.1, 0.01, 0.001, 0.0001) every value sits on: the
+/// resolution the values were rounded to. 0 when they sit on none (exact values).
+pub fn detect_resolution(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    RESOLUTION_GRIDS
+        .into_iter()
+        .find(|&q| {
+            values.iter().all(|&v| {
+                let steps = v / q;
+                (steps - steps.round()).abs() <= 1e-6
+            })
+        })
+        .unwrap_or(0.0)
+}
+
+/// Compares paired values with the given resolutions and tolerance.
+///
+/// Sums are taken about the means (two passes) so that a day of observatory data, with a
+/// baseline of tens of thousands of nT and variations of a few nT, keeps its digits.
+pub fn compare_pairs_with(
+    element: &str,
+    reference: &[f64],
+    candidate: &[f64],
+    precision: &Precision,
 ) -> Result<ComponentComparison, ComparisonError> {
     if reference.len() != candidate.len() {
         return Err(ComparisonError::LengthMismatch {
@@ -67,6 +186,18 @@ pub fn compare_pairs(
                 index,
                 value,
             });
+        }
+    }
+    for (what, value) in [
+        ("reference resolution", precision.reference_resolution),
+        ("candidate resolution", precision.candidate_resolution),
+        ("tolerance", Some(precision.tolerance)),
+    ] {
+        if let Some(value) = value {
+            let bad = !value.is_finite() || value < 0.0 || (what == "tolerance" && value == 0.0);
+            if bad {
+                return Err(ComparisonError::BadPrecision { what, value });
+            }
         }
     }
     let n = reference.len();
@@ -97,31 +228,202 @@ pub fn compare_pairs(
     let offset = mean_y - scale_ratio * mean_x;
     // Differences about their mean: mean_y − mean_x, computed from the centred values.
     let mean_difference = mean_y - mean_x;
-    let mut sdd = 0.0;
-    let mut residual_squares = 0.0;
+    let mut differences = Vec::with_capacity(n);
+    let mut residuals = Vec::with_capacity(n);
     for (&x, &y) in reference.iter().zip(candidate) {
         let (dx, dy) = (x - mean_x, y - mean_y);
-        let d = dy - dx;
-        sdd += d * d;
-        let residual = dy - scale_ratio * dx;
-        residual_squares += residual * residual;
+        differences.push(dy - dx);
+        residuals.push(dy - scale_ratio * dx);
     }
+    let sdd: f64 = differences.iter().map(|d| d * d).sum();
+    let residual_squares: f64 = residuals.iter().map(|r| r * r).sum();
     // A flat candidate has no correlation to speak of (not 0, which would read as "unrelated").
     let correlation = if is_flat(candidate, syy) {
         None
     } else {
         Some(sxy / (sxx.sqrt() * syy.sqrt()))
     };
-    Ok(ComponentComparison {
+
+    let q_r = precision
+        .reference_resolution
+        .unwrap_or_else(|| detect_resolution(reference));
+    let q_c = precision
+        .candidate_resolution
+        .unwrap_or_else(|| detect_resolution(candidate));
+    let level_order = level_order(reference);
+
+    // The slope: scatter (inflated for correlation) or the rounding floor, whichever is more.
+    let residual_variance = residual_squares / (count - 2.0);
+    let inflation = correlation_inflation(&residuals, &level_order);
+    let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
+    let scatter_governs = residual_variance * inflation > rounding_variance;
+    let point_variance = (residual_variance * inflation).max(rounding_variance);
+    let scale_ratio_dilution = -scale_ratio * count * (q_r * q_r / 12.0) / sxx;
+    let statistical = (point_variance / sxx).sqrt();
+    let scale_ratio_std_error = statistical.hypot(scale_ratio_dilution);
+
+    // The mean difference: the same, about the mean.
+    let difference_variance = sdd / (count - 1.0);
+    let difference_inflation = correlation_inflation(&differences, &level_order);
+    let difference_floor = (q_c * q_c + q_r * q_r) / 12.0;
+    let mean_difference_std_error =
+        ((difference_variance * difference_inflation).max(difference_floor) / count).sqrt();
+
+    let (low, high) = reference
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    let reference_span = high - low;
+    let tolerance = precision.tolerance;
+    let resolvable = scale_ratio_std_error <= tolerance;
+    let span_to_resolve = span_for_error(
+        reference_span,
+        statistical,
+        scale_ratio_dilution.abs(),
+        tolerance,
+    );
+    let mut stats = ComponentComparison {
         pairs: n,
         mean_difference,
-        std_difference: (sdd / (count - 1.0)).sqrt(),
+        std_difference: difference_variance.sqrt(),
         scale_ratio,
-        scale_ratio_std_error: (residual_squares / (count - 2.0) / sxx).sqrt(),
+        scale_ratio_std_error,
         offset,
         fit_rms: (residual_squares / count).sqrt(),
         correlation,
-    })
+        reference_resolution: q_r,
+        candidate_resolution: q_c,
+        rounding_noise: rounding_variance.sqrt(),
+        effective_pairs: if scatter_governs {
+            count / inflation
+        } else {
+            count
+        },
+        scale_ratio_std_error_scatter: (residual_variance / sxx).sqrt(),
+        scale_ratio_dilution,
+        mean_difference_std_error,
+        reference_span,
+        tolerance,
+        resolvable,
+        span_to_resolve,
+        verdict: String::new(),
+    };
+    stats.verdict = verdict(&stats, unit_of(element));
+    Ok(stats)
+}
+
+/// The unit of an element's values in words: minutes of arc for the angles D and I, nT for
+/// the rest. `element` is a code or a pair `H=X` (the reference's code counts).
+fn unit_of(element: &str) -> &'static str {
+    let code = element.split('=').next().unwrap_or(element).trim();
+    if code.eq_ignore_ascii_case("D") || code.eq_ignore_ascii_case("I") {
+        "′"
+    } else {
+        " nT"
+    }
+}
+
+fn verdict(stats: &ComponentComparison, unit: &str) -> String {
+    let ppm = |ratio: f64| format!("{:.0} ppm", ratio * 1e6);
+    let error = stats.scale_ratio_std_error;
+    let tolerance = ppm(stats.tolerance);
+    if stats.resolvable {
+        let departure = (stats.scale_ratio - 1.0).abs();
+        let decision = if departure > stats.tolerance + 2.0 * error {
+            "beyond the tolerance"
+        } else if departure + 2.0 * error <= stats.tolerance {
+            "within the tolerance"
+        } else {
+            "at the tolerance, not decided at two standard errors"
+        };
+        format!(
+            "resolved: the scale ratio is 1 {} {:.1} ppm ± {:.1} ppm (standard error), a \
+             standard error within the ±{tolerance} tolerance; the scale error is {decision}; \
+             the reference spans {}{unit}",
+            if stats.scale_ratio < 1.0 { '−' } else { '+' },
+            stats.scale_error_ppm().abs(),
+            error * 1e6,
+            significant(stats.reference_span),
+        )
+    } else {
+        let needed = match stats.span_to_resolve {
+            Some(span) => format!(
+                "; a span of about {}{unit} with the same noise and number of points would \
+                 resolve it",
+                significant(span)
+            ),
+            None => String::new(),
+        };
+        format!(
+            "not resolvable from these data: the scale ratio's standard error, {}, exceeds \
+             the ±{tolerance} tolerance, so a scale error up to that size can be neither seen \
+             nor excluded; the reference spans only {}{unit} here{needed}",
+            ppm(error),
+            significant(stats.reference_span),
+        )
+    }
+}
+
+/// A positive number to three significant digits, as text.
+fn significant(value: f64) -> String {
+    if !value.is_finite() || value == 0.0 {
+        return format!("{value}");
+    }
+    let digits = (2 - value.abs().log10().floor() as i32).max(0) as usize;
+    format!("{value:.digits$}")
+}
+
+/// The span at which `√((a/R)² + (b/R²)²)` — the statistical part scales as 1/span, the
+/// dilution as 1/span² — equals `tolerance`, given both at `span`. `None` when there is
+/// nothing to scale (no error at all, or no span).
+fn span_for_error(span: f64, statistical: f64, dilution: f64, tolerance: f64) -> Option<f64> {
+    let a = statistical * span;
+    let b = dilution * span * span;
+    let nothing = |v: f64| v.is_nan() || v <= 0.0;
+    if nothing(span) || (nothing(a) && nothing(b)) {
+        return None;
+    }
+    // With z = 1/R²: b²·z² + a²·z − tol² = 0, the positive root (the stable form).
+    let (a2, b2, t2) = (a * a, b * b, tolerance * tolerance);
+    let z = 2.0 * t2 / (a2 + (a2 * a2 + 4.0 * b2 * t2).sqrt());
+    Some(1.0 / z.sqrt())
+}
+
+/// Indices of the reference values in increasing level (ties in time order).
+fn level_order(reference: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..reference.len()).collect();
+    order.sort_by(|&i, &j| reference[i].total_cmp(&reference[j]));
+    order
+}
+
+/// How many points count as one independent point, from the lag-1 autocorrelation ρ of the
+/// centred `errors` in time order and in `level_order`, whichever is larger: `(1 + ρ)/(1 − ρ)`
+/// (the variance of a mean of an AR(1) series), at least 1 and at most n/3 (never fewer than
+/// three independent points).
+fn correlation_inflation(errors: &[f64], level_order: &[usize]) -> f64 {
+    let in_time = lag1_autocorrelation(errors.iter().copied());
+    let in_level = lag1_autocorrelation(level_order.iter().map(|&i| errors[i]));
+    let rho = in_time.max(in_level).clamp(0.0, 1.0);
+    let most = (errors.len() as f64 / MIN_PAIRS as f64).max(1.0);
+    if rho >= 1.0 {
+        return most;
+    }
+    ((1.0 + rho) / (1.0 - rho)).clamp(1.0, most)
+}
+
+/// `Σ e_i·e_{i+1} / Σ e_i²` of values about zero; 0 when they are all zero.
+fn lag1_autocorrelation(values: impl Iterator<Item = f64>) -> f64 {
+    let mut previous: Option<f64> = None;
+    let (mut lagged, mut squares) = (0.0, 0.0);
+    for value in values {
+        squares += value * value;
+        if let Some(previous) = previous {
+            lagged += previous * value;
+        }
+        previous = Some(value);
+    }
+    if squares > 0.0 { lagged / squares } else { 0.0 }
 }
 
 /// Whether `values` (with centred sum of squares `ss`) do not vary: all equal, or a spread
@@ -196,7 +498,247 @@ mod tests {
         // (n − 2)·Sxx = 2·500.
         assert!((c.scale_ratio - 0.96).abs() < 1e-12);
         assert!((c.offset - 1.0).abs() < 1e-12);
-        assert!((c.scale_ratio_std_error - (3.2f64 / 1000.0).sqrt()).abs() < 1e-12);
+        assert!((c.scale_ratio_std_error_scatter - (3.2f64 / 1000.0).sqrt()).abs() < 1e-12);
+        // Whole numbers: found rounded to 1, so the reference's rounding dilutes the slope by
+        // K·n·(1/12)/Sxx, added in quadrature; the residuals alternate (no correlation) and
+        // exceed the rounding floor (1 + K²)/12.
+        assert_eq!((c.reference_resolution, c.candidate_resolution), (1.0, 1.0));
+        assert_eq!(c.effective_pairs, 4.0);
+        let dilution = 0.96 * 4.0 / 12.0 / 500.0;
+        assert!((c.scale_ratio_dilution + dilution).abs() < 1e-15);
+        assert!(
+            (c.scale_ratio_std_error - (3.2f64 / 1000.0 + dilution * dilution).sqrt()).abs()
+                < 1e-12
+        );
+        // Differences ±1 alternate too: √((4/3)/4).
+        assert!((c.mean_difference_std_error - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+
+    fn round_to(value: f64, q: f64) -> f64 {
+        (value / q).round() * q
+    }
+
+    /// A quiet quarter of an hour of 1-second H: a 0.6 nT wobble, written at 0.01 nT.
+    fn quiet(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64;
+                round_to(
+                    20_826.5 + 0.3 * (t / 140.0).sin() + 0.02 * (t * 0.77).cos(),
+                    0.01,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_scaled_rounded_copy_of_a_quiet_day_is_not_resolvable() {
+        let reference = quiet(901);
+        let candidate: Vec<f64> = reference
+            .iter()
+            .map(|x| round_to(1.0005 * x + 3.0, 0.01))
+            .collect();
+        let c = compare_pairs("H", &reference, &candidate).expect("comparison");
+        assert_eq!(
+            (c.reference_resolution, c.candidate_resolution),
+            (0.01, 0.01)
+        );
+        // The residuals are (nearly) nil: the old formula would claim certainty.
+        assert!(c.scale_ratio_std_error_scatter < 1e-4, "{c:?}");
+        // The rounding floor alone: √((q_c² + K²q_r²)/12 / Sxx).
+        let n = reference.len() as f64;
+        let mean = reference.iter().sum::<f64>() / n;
+        let sxx: f64 = reference.iter().map(|x| (x - mean).powi(2)).sum();
+        let floor = ((1e-4 + c.scale_ratio.powi(2) * 1e-4) / 12.0 / sxx).sqrt();
+        assert!(c.scale_ratio_std_error >= floor, "{c:?}");
+        assert!((c.rounding_noise - (2e-4f64 / 12.0).sqrt()).abs() < 1e-6);
+        assert!(c.scale_ratio_std_error > DEFAULT_TOLERANCE, "{c:?}");
+        assert!(!c.resolvable);
+        assert!(
+            c.verdict.starts_with("not resolvable from these data"),
+            "{}",
+            c.verdict
+        );
+        // The true 500 ppm lies within its standard error of what was found.
+        assert!((c.scale_ratio - 1.0005).abs() < 2.0 * c.scale_ratio_std_error);
+        let needed = c.span_to_resolve.expect("a span that resolves");
+        assert!(
+            needed > c.reference_span,
+            "{needed} vs {}",
+            c.reference_span
+        );
+        assert!(c.verdict.contains(&significant(needed)), "{}", c.verdict);
+
+        // The same shape stretched to that span: the standard error is then the tolerance
+        // (only the rounding floor, unchanged by stretching, sets it here).
+        let stretch = needed / c.reference_span;
+        let wide: Vec<f64> = reference
+            .iter()
+            .map(|x| mean + (x - mean) * stretch)
+            .collect();
+        let statistical = floor / stretch;
+        let dilution = c.scale_ratio_dilution.abs() / (stretch * stretch);
+        assert!(
+            (statistical.hypot(dilution) - DEFAULT_TOLERANCE).abs() < 1e-6 * DEFAULT_TOLERANCE,
+            "{}",
+            statistical.hypot(dilution)
+        );
+        // A little wider still, and the same data resolve it.
+        let wider: Vec<f64> = wide.iter().map(|x| mean + (x - mean) * 1.01).collect();
+        let exact = compare_pairs_with(
+            "H",
+            &wider,
+            &wider.iter().map(|x| 1.0005 * x + 3.0).collect::<Vec<_>>(),
+            &Precision {
+                reference_resolution: Some(0.01),
+                candidate_resolution: Some(0.01),
+                tolerance: DEFAULT_TOLERANCE,
+            },
+        )
+        .expect("comparison");
+        assert!(
+            exact.scale_ratio_std_error < DEFAULT_TOLERANCE
+                && exact.scale_ratio_std_error > 0.97 * DEFAULT_TOLERANCE,
+            "{exact:?}"
+        );
+        assert!(exact.resolvable, "{}", exact.verdict);
+        assert!(exact.verdict.starts_with("resolved: "), "{}", exact.verdict);
+    }
+
+    #[test]
+    fn span_for_error_inverts_both_terms() {
+        for (span, a, b, tol) in [
+            (0.64, 8.8e-4, 3.5e-4, 5e-4),
+            (10.0, 1e-6, 0.0, 5e-4),
+            (10.0, 0.0, 1e-3, 5e-4),
+            (134.0, 4e-5, 1e-8, 1e-5),
+        ] {
+            let r = span_for_error(span, a, b, tol).expect("a span");
+            let stretch = r / span;
+            let at = (a / stretch).hypot(b / (stretch * stretch));
+            assert!(
+                (at - tol).abs() < 1e-9 * tol,
+                "{span} {a} {b}: {r} gives {at}"
+            );
+        }
+        assert_eq!(span_for_error(1.0, 0.0, 0.0, 5e-4), None);
+        assert_eq!(span_for_error(0.0, 1.0, 0.0, 5e-4), None);
+    }
+
+    #[test]
+    fn resolution_is_the_coarsest_grid_of_the_values() {
+        assert_eq!(detect_resolution(&[20_826.85, -86.75, 0.0]), 0.01);
+        assert_eq!(detect_resolution(&[20_826.8, -86.7]), 0.1);
+        assert_eq!(detect_resolution(&[20_826.0, 5.0]), 1.0);
+        assert_eq!(detect_resolution(&[1.2345]), 0.0001);
+        assert_eq!(detect_resolution(&[1.0 / 3.0]), 0.0);
+        assert_eq!(detect_resolution(&[]), 0.0);
+    }
+
+    #[test]
+    fn precision_out_of_range_is_named() {
+        let x = [1.0, 2.0, 4.0];
+        let precision = |r: Option<f64>, t: f64| Precision {
+            reference_resolution: r,
+            candidate_resolution: None,
+            tolerance: t,
+        };
+        assert_eq!(
+            compare_pairs_with("H", &x, &x, &precision(None, 0.0)).map_err(|e| e.to_string()),
+            Err(
+                "the tolerance must be a finite number above zero (or zero for a resolution), \
+                 not 0"
+                    .to_string()
+            )
+        );
+        assert!(matches!(
+            compare_pairs_with("H", &x, &x, &precision(Some(-0.01), 5e-4)),
+            Err(ComparisonError::BadPrecision {
+                what: "reference resolution",
+                ..
+            })
+        ));
+        assert!(compare_pairs_with("H", &x, &x, &precision(Some(0.0), 5e-4)).is_ok());
+    }
+
+    #[test]
+    fn records_stored_before_the_honest_error_still_read() {
+        let old = r#"{"pairs":1440,"mean_difference":0.5,"std_difference":0.1,
+            "scale_ratio":1.0001,"scale_ratio_std_error":1e-6,"offset":-2.0,"fit_rms":0.01,
+            "correlation":0.999}"#;
+        let c: ComponentComparison = serde_json::from_str(old).expect("an old record");
+        assert_eq!(c.pairs, 1440);
+        assert_eq!(c.verdict, "");
+        assert_eq!(c.span_to_resolve, None);
+    }
+
+    /// splitmix64: a small deterministic generator, so the draws are the same on every run.
+    struct Draws(u64);
+
+    impl Draws {
+        fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+        fn uniform(&mut self, low: f64, high: f64) -> f64 {
+            low + (high - low) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+        }
+        fn gauss(&mut self) -> f64 {
+            let u = self.uniform(f64::MIN_POSITIVE, 1.0);
+            let v = self.uniform(0.0, 1.0);
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        }
+    }
+
+    /// The standard error is calibrated, not just small: over many synthetic pairs with a
+    /// known ratio, offset and noise, rounded to 0.01 nT, the true ratio falls within ±2
+    /// standard errors about 95 % of the time.
+    #[test]
+    fn the_standard_error_is_calibrated_over_many_draws() {
+        let mut draws = Draws(0x7A7A_7A7A);
+        let trials = 500;
+        let mut within = 0;
+        let mut worst: f64 = 0.0;
+        for _ in 0..trials {
+            let n = draws.uniform(200.0, 3000.0) as usize;
+            let ratio = draws.uniform(0.999, 1.001);
+            let offset = draws.uniform(-50.0, 50.0);
+            let amplitude = draws.uniform(0.5, 50.0);
+            let period = draws.uniform(100.0, 3000.0);
+            let phase = draws.uniform(0.0, std::f64::consts::TAU);
+            // From no noise (rounding only) to three times the resolution, on both.
+            let noise = [0.0, 0.002, 0.01, 0.03][(draws.next_u64() % 4) as usize];
+            let step = draws.uniform(0.01, 0.1);
+            let mut walk = 0.0;
+            let mut reference = Vec::with_capacity(n);
+            let mut candidate = Vec::with_capacity(n);
+            for i in 0..n {
+                walk += step * draws.gauss();
+                let field = 20_000.0
+                    + amplitude * (std::f64::consts::TAU * i as f64 / period + phase).sin()
+                    + walk;
+                reference.push(round_to(field + noise * draws.gauss(), 0.01));
+                candidate.push(round_to(
+                    ratio * field + offset + noise * draws.gauss(),
+                    0.01,
+                ));
+            }
+            let c = compare_pairs("H", &reference, &candidate).expect("comparison");
+            let z = (c.scale_ratio - ratio) / c.scale_ratio_std_error;
+            worst = worst.max(z.abs());
+            if z.abs() <= 2.0 {
+                within += 1;
+            }
+        }
+        let share = within as f64 / trials as f64;
+        eprintln!("{within} of {trials} draws within ±2 standard errors (worst |z| {worst:.2})");
+        assert!(
+            (0.92..=0.98).contains(&share),
+            "{within} of {trials} within ±2 standard errors (worst |z| {worst:.1})"
+        );
     }
 
     #[test]

@@ -49,6 +49,10 @@ pub enum ComparisonError {
     NoPairs,
     #[error("no element could be compared: {reasons}")]
     NothingComparable { reasons: String },
+    #[error(
+        "the {what} must be a finite number above zero (or zero for a resolution), not {value}"
+    )]
+    BadPrecision { what: &'static str, value: f64 },
     #[error("the {series} file has no data records")]
     NoRecords { series: &'static str },
     #[error(

@@ -10,6 +10,12 @@
 //!   calibration corrects (1 when both instruments have the same sensitivity), the offset
 //!   absorbs the two baselines.
 //!
+//! The numbers claim no more precision than the data hold: every standard error includes the
+//! resolution the values were rounded to (0.01 nT in IAGA-2002: at least 0.01/√12 nT of noise
+//! on each series) and counts correlated residuals as fewer points, and a scale ratio whose
+//! standard error exceeds the tolerance (|K − 1| ≤ 5·10⁻⁴ by default) is reported as not
+//! resolvable from these data, with the span of the reference that would resolve it.
+//!
 //! [`component`] holds the statistics of one paired component, [`align`] pairs two series by UT
 //! time, [`report`] compares two IAGA-2002 files element by element.
 
@@ -19,6 +25,12 @@ mod error;
 pub mod report;
 
 pub use align::{TimedValue, pair_by_time};
-pub use component::{ComponentComparison, compare_pairs};
+pub use component::{
+    ComponentComparison, DEFAULT_TOLERANCE, Precision, compare_pairs, compare_pairs_with,
+    detect_resolution,
+};
 pub use error::ComparisonError;
-pub use report::{ComparisonReport, ElementComparison, ElementPair, SkippedElement, compare_iaga};
+pub use report::{
+    ComparisonReport, ElementComparison, ElementPair, SkippedElement, compare_iaga,
+    compare_iaga_with,
+};

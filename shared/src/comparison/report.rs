@@ -5,7 +5,7 @@ use chrono::{DateTime, NaiveDateTime, Utc};
 use serde::{Deserialize, Serialize};
 
 use super::align::{TimedValue, pair_by_time};
-use super::component::{ComponentComparison, compare_pairs};
+use super::component::{ComponentComparison, Precision, compare_pairs_with};
 use super::error::ComparisonError;
 use crate::iaga::IagaFile;
 
@@ -71,11 +71,24 @@ pub struct ComparisonReport {
 ///
 /// Named pairs must all compare; found ones that cannot (too few values, a flat reference)
 /// are listed in [`ComparisonReport::skipped`], and only when none compares is it an error.
-/// Each file must be in time order, and the two must overlap in time.
+/// Each file must be in time order, and the two must overlap in time. The resolution of each
+/// column is found from its values (two decimals in IAGA-2002: 0.01); the tolerance is the
+/// default 5·10⁻⁴.
 pub fn compare_iaga(
     reference: &IagaFile,
     candidate: &IagaFile,
     pairs: &[ElementPair],
+) -> Result<ComparisonReport, ComparisonError> {
+    compare_iaga_with(reference, candidate, pairs, &Precision::default())
+}
+
+/// [`compare_iaga`] with given resolutions (a resolution given applies to every column of
+/// that file) and tolerance.
+pub fn compare_iaga_with(
+    reference: &IagaFile,
+    candidate: &IagaFile,
+    pairs: &[ElementPair],
+    precision: &Precision,
 ) -> Result<ComparisonReport, ComparisonError> {
     let reference_span = span(reference, "reference")?;
     let candidate_span = span(candidate, "candidate")?;
@@ -104,7 +117,16 @@ pub fn compare_iaga(
         } else {
             format!("{}={}", pair.reference, pair.candidate)
         };
-        match compare_pairs(&name, &x, &y) {
+        let column_precision = Precision {
+            reference_resolution: precision
+                .reference_resolution
+                .or_else(|| Some(column_resolution(reference, column_r))),
+            candidate_resolution: precision
+                .candidate_resolution
+                .or_else(|| Some(column_resolution(candidate, column_c))),
+            tolerance: precision.tolerance,
+        };
+        match compare_pairs_with(&name, &x, &y, &column_precision) {
             Ok(stats) => elements.push(ElementComparison {
                 reference_element: reference.header.elements[column_r].clone(),
                 candidate_element: candidate.header.elements[column_c].clone(),
@@ -180,6 +202,17 @@ fn column(file: &IagaFile, series: &'static str, code: &str) -> Result<usize, Co
             element: code.to_string(),
             available: file.header.elements.join(","),
         })
+}
+
+/// The resolution of a column over all its values, not only the paired ones (a few pairs
+/// could sit on a coarser grid by chance).
+fn column_resolution(file: &IagaFile, column: usize) -> f64 {
+    let values: Vec<f64> = file
+        .records
+        .iter()
+        .filter_map(|record| record.values[column].value())
+        .collect();
+    super::component::detect_resolution(&values)
 }
 
 fn series(file: &IagaFile, column: usize) -> Vec<TimedValue<NaiveDateTime>> {
