@@ -226,7 +226,7 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
     let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
     let slope = sxy / sxx;
     assert!((number(h, "scale_ratio") - slope).abs() < 1e-12, "{h}");
-    // and its standard error, √(Σ residual² / (n − 2) / Sxx).
+    // The scatter-only standard error of the old formula, √(Σ residual² / (n − 2) / Sxx).
     let ssr: f64 = x
         .iter()
         .zip(&y)
@@ -234,13 +234,27 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
         .sum();
     let std_error = (ssr / (n - 2.0) / sxx).sqrt();
     assert!(
-        (number(h, "scale_ratio_std_error") - std_error).abs() < 1e-6 * std_error,
+        (number(h, "scale_ratio_std_error_scatter") - std_error).abs() < 1e-6 * std_error,
         "{h} vs {std_error}"
     );
     // H spans only 62 nT that day and the candidate was rounded to 0.01 nT: rounding a pure
-    // scaling errs in step with the level, so the recovered 500 ppm is off by tens of ppm —
-    // a real limit of a quiet-day comparison, which the plots beside these numbers show.
+    // scaling errs in step with the level, so the recovered 500 ppm is off by tens of ppm.
+    // The honest standard error sees the residuals follow the level and says so: the known
+    // ratio lies within two of it, where the scatter-only one put it 14 away.
     assert!((number(h, "scale_error_ppm") - 500.0).abs() < 100.0, "{h}");
+    let honest = number(h, "scale_ratio_std_error");
+    assert!(honest > 2.0 * std_error, "{h}");
+    assert!(
+        (number(h, "scale_ratio") - 1.0005).abs() < 2.0 * honest,
+        "{h}"
+    );
+    assert!(
+        (number(h, "scale_ratio_std_error_ppm") - honest * 1e6).abs() < 1e-9,
+        "{h}"
+    );
+    assert_eq!(h["reference_resolution"], 0.01);
+    assert_eq!(h["candidate_resolution"], 0.01);
+    assert_eq!(h["resolvable"], true, "{h}");
     // The mean difference is the offset plus 500 ppm of the ~20 900 nT level.
     assert!(
         (number(h, "mean_difference") - (10.0 + 0.0005 * 20_873.0)).abs() < 0.1,
@@ -303,4 +317,157 @@ fn compare_names_what_is_wrong() {
     let message = run(&["iaga", "compare", p4, broken.to_str().expect("UTF-8 path")]);
     assert!(message.contains("broken.min"), "{message}");
     assert!(message.contains("line 4: day of year 180"), "{message}");
+}
+
+/// The repository's own real files (USGS Boulder, public domain; see testdata/README.md).
+fn repo_testdata(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/iaga2002")).join(name)
+}
+
+/// Writes `reference` with H replaced by `H·ratio + offset`, through the strict writer (two
+/// decimals, as a user's file would be); the other columns as they are.
+fn scaled_copy(reference: &std::path::Path, out: &std::path::Path, ratio: f64, offset: f64) {
+    use taratura_shared::iaga::{IagaValue, parse_iaga, write_iaga};
+    let bytes = std::fs::read(reference).expect("readable");
+    let mut file = parse_iaga(&bytes).expect("a real file parses");
+    for record in &mut file.records {
+        if let Some(h) = record.values[0].value() {
+            record.values[0] = IagaValue::from_number(h * ratio + offset);
+        }
+    }
+    let text = write_iaga(&file.header, &file.records).expect("the strict writer");
+    std::fs::write(out, text).expect("write the copy");
+}
+
+fn compare(reference: &std::path::Path, candidate: &std::path::Path, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "iaga",
+        "compare",
+        reference.to_str().expect("UTF-8 path"),
+        candidate.to_str().expect("UTF-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    let output = taratura(&args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("JSON on stdout")
+}
+
+/// The keys of an element that existed before the honest standard error: a contract.
+const CONTRACT_KEYS: [&str; 11] = [
+    "reference_element",
+    "candidate_element",
+    "pairs",
+    "mean_difference",
+    "std_difference",
+    "scale_ratio",
+    "scale_ratio_std_error",
+    "offset",
+    "fit_rms",
+    "correlation",
+    "scale_error_ppm",
+];
+
+#[test]
+fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
+    // 15 quiet minutes of 1-second data: H spans 0.64 nT. A copy with H 500 ppm high and
+    // 3 nT up, written at 0.01 nT, differs by 13.41 nT at every second: the rounding hides
+    // the scale error, and the comparison must say so rather than claim a ratio of 1 to 1e-11.
+    let reference = repo_testdata("BOU20200101vsec.sec");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let candidate = tmp.path().join("scaled.sec");
+    scaled_copy(&reference, &candidate, 1.0005, 3.0);
+    let report = compare(&reference, &candidate, &[]);
+    let h = &report["elements"][0];
+    for key in CONTRACT_KEYS {
+        assert!(h.get(key).is_some(), "{key} missing from {h}");
+    }
+    let number = |key: &str| h[key].as_f64().unwrap_or_else(|| panic!("{key} in {h}"));
+    assert_eq!(h["reference_element"], "H");
+    assert_eq!(h["pairs"], 901);
+    assert!((number("reference_span") - 0.64).abs() < 1e-9, "{h}");
+    assert!((number("mean_difference") - 13.41).abs() < 0.005, "{h}");
+    // Before: 1.18e-11, from residuals that rounding made zero. Now at least the rounding
+    // floor √((0.01² + 0.01²)/12) = 0.0041 nT per point over Sxx ≈ 21.5 nT²: ≈ 900 ppm.
+    assert!(number("scale_ratio_std_error_scatter") < 1e-9, "{h}");
+    let error = number("scale_ratio_std_error");
+    assert!(error > 8e-4 && error < 1.2e-3, "{h}");
+    assert!((number("rounding_noise") - (2e-4f64 / 12.0).sqrt()).abs() < 1e-6);
+    // The floor, independent per point, sets the error: every pair counts.
+    assert_eq!(number("effective_pairs"), 901.0);
+    assert!((number("scale_ratio") - 1.0005).abs() < error, "{h}");
+    assert_eq!(h["resolvable"], false);
+    assert_eq!(h["tolerance"], 5e-4);
+    let verdict = h["verdict"].as_str().expect("a verdict");
+    assert!(
+        verdict.starts_with("not resolvable from these data"),
+        "{verdict}"
+    );
+    assert!(verdict.contains("spans only 0.640 nT"), "{verdict}");
+    // A span of about 1.2 nT with the same noise and points would resolve 500 ppm.
+    let needed = number("span_to_resolve");
+    assert!(needed > 1.0 && needed < 1.5, "{h}");
+    assert!(verdict.contains(&format!("{needed:.2} nT")), "{verdict}");
+    // The mean difference is still well measured: its error is the floor over √901.
+    assert!(number("mean_difference_std_error") < 5e-4, "{h}");
+
+    // A user who cares only about 1 % gets a resolved ratio from the same data.
+    let lenient = compare(&reference, &candidate, &["--tolerance", "0.01"]);
+    let h = &lenient["elements"][0];
+    assert_eq!(h["resolvable"], true, "{h}");
+    assert!(
+        h["verdict"]
+            .as_str()
+            .is_some_and(|v| v.starts_with("resolved: ")),
+        "{h}"
+    );
+    // A coarser stated resolution widens the error in proportion.
+    let coarse = compare(&reference, &candidate, &["--resolution", "0.1"]);
+    let coarse_error = coarse["elements"][0]["scale_ratio_std_error"]
+        .as_f64()
+        .expect("error");
+    assert!(coarse_error > 9.0 * error, "{coarse_error} vs {error}");
+}
+
+#[test]
+fn a_month_resolves_a_known_ratio_within_its_standard_error() {
+    // January 2016 at Boulder, one-minute: H spans 134 nT.
+    let reference = repo_testdata("BOU201601vmin.min");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let candidate = tmp.path().join("scaled.min");
+    scaled_copy(&reference, &candidate, 1.0005, 3.0);
+    let report = compare(&reference, &candidate, &["--pair", "H"]);
+    let h = &report["elements"][0];
+    let number = |key: &str| h[key].as_f64().unwrap_or_else(|| panic!("{key} in {h}"));
+    assert!(number("reference_span") > 100.0, "{h}");
+    assert_eq!(h["resolvable"], true, "{h}");
+    assert!(
+        h["verdict"]
+            .as_str()
+            .is_some_and(|v| v.starts_with("resolved: the scale ratio is 1 + ")),
+        "{h}"
+    );
+    let error = number("scale_ratio_std_error");
+    assert!(error < 1e-4, "{h}");
+    assert!((number("scale_ratio") - 1.0005).abs() <= 2.0 * error, "{h}");
+    assert!(number("span_to_resolve") < number("reference_span"), "{h}");
+}
+
+#[test]
+fn a_bad_tolerance_or_resolution_is_a_usage_error() {
+    let reference = repo_testdata("BOU20200101vsec.sec");
+    let path = reference.to_str().expect("UTF-8 path");
+    for (option, value, message) in [
+        ("--tolerance", "0", "'0' is not a tolerance"),
+        ("--tolerance", "x", "'x' is not a tolerance"),
+        ("--resolution", "-0.01", "'-0.01' is not a resolution"),
+    ] {
+        let output = taratura(&["iaga", "compare", path, path, option, value]);
+        assert_eq!(output.status.code(), Some(2), "{option} {value}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(message), "{stderr}");
+    }
 }

@@ -7,7 +7,9 @@ use anyhow::Context;
 use chrono::{DateTime, SecondsFormat, Utc};
 use clap::{Args, Subcommand};
 use serde_json::{Map, Value, json};
-use taratura_shared::comparison::{ComparisonReport, ElementPair, compare_iaga};
+use taratura_shared::comparison::{
+    ComparisonReport, DEFAULT_TOLERANCE, ElementPair, Precision, compare_iaga_with,
+};
 use taratura_shared::iaga::{IagaFile, IagaStats, iaga_stats, parse_iaga};
 
 #[derive(Debug, Args)]
@@ -28,6 +30,11 @@ pub enum IagaCommand {
     /// times both cover (part 3 of the procedure): per element the mean and standard
     /// deviation of candidate − reference, and the fitted line candidate = ratio · reference +
     /// offset with the ratio's standard error and its departure from 1 in ppm.
+    ///
+    /// The standard errors include the data's resolution (found from the values: 0.01 for
+    /// IAGA-2002's two decimals) and count correlated residuals as fewer points; a ratio
+    /// whose standard error exceeds the tolerance is reported as not resolvable from these
+    /// data (`resolvable`, `verdict`), with the reference span that would resolve it.
     Compare {
         /// The reference magnetometer's IAGA-2002 file.
         reference: PathBuf,
@@ -37,6 +44,21 @@ pub enum IagaCommand {
         /// candidate X). Repeat for more; by default every code the two files share.
         #[arg(long = "pair", value_name = "REF[=CAND]")]
         pairs: Vec<ElementPair>,
+        /// The resolution both files' values were rounded to, in their unit (e.g. 0.1 for an
+        /// instrument that resolves 0.1 nT written with two decimals). Default: found from
+        /// each column's values.
+        #[arg(long, value_name = "Q", value_parser = resolution, allow_negative_numbers = true)]
+        resolution: Option<f64>,
+        /// The reference's resolution alone (overrides --resolution for it).
+        #[arg(long, value_name = "Q", value_parser = resolution, allow_negative_numbers = true)]
+        reference_resolution: Option<f64>,
+        /// The candidate's resolution alone (overrides --resolution for it).
+        #[arg(long, value_name = "Q", value_parser = resolution, allow_negative_numbers = true)]
+        candidate_resolution: Option<f64>,
+        /// The tolerance on |ratio − 1| that matters (5e-4 = 500 ppm): a ratio whose standard
+        /// error exceeds it is not resolvable from the data.
+        #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_TOLERANCE, value_parser = tolerance)]
+        tolerance: f64,
     },
 }
 
@@ -52,14 +74,43 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
             reference,
             candidate,
             pairs,
+            resolution,
+            reference_resolution,
+            candidate_resolution,
+            tolerance,
         } => {
             let reference = read_iaga(&reference)?;
             let candidate = read_iaga(&candidate)?;
-            let report = compare_iaga(&reference, &candidate, &pairs)?;
+            let precision = Precision {
+                reference_resolution: reference_resolution.or(resolution),
+                candidate_resolution: candidate_resolution.or(resolution),
+                tolerance,
+            };
+            let report = compare_iaga_with(&reference, &candidate, &pairs, &precision)?;
             println!("{}", comparison_json(&report)?);
         }
     }
     Ok(())
+}
+
+fn resolution(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(value) if value.is_finite() && value >= 0.0 => Ok(value),
+        _ => Err(format!(
+            "'{text}' is not a resolution: give a number of at least 0 in the values' unit \
+             (0.01)"
+        )),
+    }
+}
+
+fn tolerance(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(value) if value.is_finite() && value > 0.0 => Ok(value),
+        _ => Err(format!(
+            "'{text}' is not a tolerance: give |ratio − 1| as a number above 0 (5e-4 for 500 \
+             ppm)"
+        )),
+    }
 }
 
 fn read_iaga(path: &std::path::Path) -> anyhow::Result<IagaFile> {
@@ -67,12 +118,15 @@ fn read_iaga(path: &std::path::Path) -> anyhow::Result<IagaFile> {
     parse_iaga(&bytes).with_context(|| path.display().to_string())
 }
 
-/// The report as JSON, each element with its scale error in ppm beside the ratio.
+/// The report as JSON, each element with its scale error and the error's standard error in
+/// ppm beside the ratio.
 pub fn comparison_json(report: &ComparisonReport) -> anyhow::Result<Value> {
     let mut json = serde_json::to_value(report).context("encoding the comparison")?;
     if let Some(elements) = json["elements"].as_array_mut() {
         for (element, compared) in elements.iter_mut().zip(&report.elements) {
             element["scale_error_ppm"] = Value::from(compared.stats.scale_error_ppm());
+            element["scale_ratio_std_error_ppm"] =
+                Value::from(compared.stats.scale_ratio_std_error * 1e6);
         }
     }
     Ok(json)
