@@ -8,6 +8,8 @@ pub mod api;
 pub mod axis;
 pub mod coefficients;
 pub mod comparison;
+pub mod convert;
+pub mod filter;
 pub mod iaga;
 pub mod math;
 pub mod procedure;
