@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod convert;
 pub mod decode;
 pub mod def;
 pub mod iaga;
@@ -31,6 +32,8 @@ pub enum Command {
     /// Decode a raw LEMI-025 capture or a LemiBin recording to JSON Lines (one line per sample,
     /// then one line of statistics).
     Decode(decode::DecodeArgs),
+    /// A LemiBin recording as an IAGA-2002 day file of filtered 1-second or 1-minute values.
+    Convert(convert::ConvertArgs),
     /// Vendor .def coefficient files: show as JSON, write from JSON.
     Def(def::DefArgs),
     /// IAGA-2002 files: statistics, and the comparison of two instruments (part 3).
@@ -51,6 +54,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::Convert(args) => convert::run(args),
         Command::Decode(args) => decode::run(args),
         Command::Def(args) => def::run(args),
         Command::Iaga(args) => iaga::run(args),
