@@ -319,9 +319,13 @@ fn compare_names_what_is_wrong() {
     assert!(message.contains("line 4: day of year 180"), "{message}");
 }
 
-/// The repository's own real files (USGS Boulder, public domain; see testdata/README.md).
+/// The repository's own real files (USGS Boulder, public domain; see tests/fixtures/usgs/README.md).
 fn repo_testdata(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/iaga2002")).join(name)
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/fixtures/usgs"
+    ))
+    .join(name)
 }
 
 /// Writes `reference` with H replaced by `H·ratio + offset`, through the strict writer (two
