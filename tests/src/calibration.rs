@@ -142,6 +142,9 @@ impl<'a> Operator<'a> {
 
     /// Nulls until a record is accepted (a record refused for the ±1 nT null nulls again).
     pub async fn null_and_record(&mut self) -> Value {
+        // A turned sensor reads at the edge of the range: the first null brings it in from the
+        // reference F, the second from a settled reading (K1 as stored is 0.1 % off).
+        self.must(json!({"action": "null"})).await;
         for _ in 0..6 {
             self.must(json!({"action": "null"})).await;
             let (code, answer) = self.send(json!({"action": "record"})).await;
