@@ -10,6 +10,7 @@ pub mod coefficients;
 pub mod comparison;
 pub mod iaga;
 pub mod math;
+pub mod plot;
 pub mod procedure;
 pub mod protocol;
 pub mod reference;
