@@ -95,31 +95,59 @@ struct Entry<'a> {
     value: &'a str,
 }
 
-/// Reads a `.def` text (see the module documentation for what is accepted).
+/// Reads a `.def` text (see the module documentation for what is accepted). The error is the
+/// first problem in the file; [`check_def`] lists them all.
 pub fn parse_def(text: &str) -> Result<Coefficients, DefError> {
+    check_def(text).map_err(|mut errors| errors.swap_remove(0))
+}
+
+/// Reads a `.def` text like [`parse_def`], but on failure lists every problem found, in line
+/// order (a file's missing keys last), so that a broken file can be fixed in one go. A line
+/// whose text cannot be split into `key=value` entries is reported once, and the rest of that
+/// line skipped; a key whose value is not a number counts as given (it is not reported missing
+/// too). The error list is never empty.
+pub fn check_def(text: &str) -> Result<Coefficients, Vec<DefError>> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut coefficients = Coefficients::zero();
     let mut seen_on_line: [Option<usize>; 20] = [None; 20];
+    let mut errors = Vec::new();
     let mut last_line = 0;
     for (index, line) in text.lines().enumerate() {
         last_line = index + 1;
         let mut rest = line;
-        while let Some(entry) = next_entry(&mut rest, last_line)? {
-            let key = known_key(&entry)?;
+        loop {
+            let entry = match next_entry(&mut rest, last_line) {
+                Ok(Some(entry)) => entry,
+                Ok(None) => break,
+                Err(error) => {
+                    errors.push(error);
+                    break;
+                }
+            };
+            let key = match known_key(&entry) {
+                Ok(key) => key,
+                Err(error) => {
+                    errors.push(error);
+                    continue;
+                }
+            };
             if let Some(first_line) = seen_on_line[key.index()] {
-                return Err(DefError::DuplicateKey {
+                errors.push(DefError::DuplicateKey {
                     line: entry.line,
                     key,
                     first_line,
                 });
+                continue;
             }
-            let value = parse_vendor_number(entry.value).ok_or_else(|| DefError::NotANumber {
-                line: entry.line,
-                key,
-                value: entry.value.to_string(),
-            })?;
             seen_on_line[key.index()] = Some(entry.line);
-            coefficients.set(key, value);
+            match parse_vendor_number(entry.value) {
+                Some(value) => coefficients.set(key, value),
+                None => errors.push(DefError::NotANumber {
+                    line: entry.line,
+                    key,
+                    value: entry.value.to_string(),
+                }),
+            }
         }
     }
     let missing: Vec<CoefficientKey> = CoefficientKey::ALL
@@ -127,12 +155,16 @@ pub fn parse_def(text: &str) -> Result<Coefficients, DefError> {
         .filter(|key| seen_on_line[key.index()].is_none())
         .collect();
     if !missing.is_empty() {
-        return Err(DefError::MissingKeys {
+        errors.push(DefError::MissingKeys {
             last_line,
             keys: missing,
         });
     }
-    Ok(coefficients)
+    if errors.is_empty() {
+        Ok(coefficients)
+    } else {
+        Err(errors)
+    }
 }
 
 /// Takes the next `key = value` entry off the front of `rest`; `None` at the end of the line.
@@ -407,6 +439,49 @@ mod tests {
         let text = SEED_EXAMPLE_DEF.replace("Ay1= 0.00000000000000E+0000", "Ay1=   ");
         let err = parse_def(&text).expect_err("empty value");
         assert_eq!(err.to_string(), "line 2: Ay1 has no value");
+    }
+
+    #[test]
+    fn check_def_lists_every_problem_in_line_order() {
+        let text = SEED_EXAMPLE_DEF
+            .replace("K1y= 2.17790079116821E+0000", "K1y= 2.1779OO79E+0000")
+            .replace("Az2= 0.00000000000000E+0000", "Az2 0.0")
+            .replace("KTE=", "Kte=")
+            .replace(
+                "                               KVBAT= 1.23275101184845E+0000\n",
+                "",
+            );
+        let errors = check_def(&text).expect_err("four problems");
+        let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
+        assert_eq!(errors.len(), 4, "{lines:#?}");
+        assert!(lines[0].starts_with("line 2: value of K1y"), "{lines:#?}");
+        assert!(
+            lines[1].starts_with("line 6: expected `key=value`"),
+            "{lines:#?}"
+        );
+        assert!(
+            lines[2].starts_with("line 8: unknown key \"Kte\""),
+            "{lines:#?}"
+        );
+        // Az2 and K2z (on the skipped half of line 6), KTE (misspelt) and KVBAT are missing.
+        assert_eq!(
+            errors[3],
+            DefError::MissingKeys {
+                last_line: 10,
+                keys: vec![
+                    CoefficientKey::Az2,
+                    CoefficientKey::K2z,
+                    CoefficientKey::Kte,
+                    CoefficientKey::Kvbat
+                ],
+            }
+        );
+        // parse_def reports the first of them.
+        assert_eq!(parse_def(&text), Err(errors[0].clone()));
+        assert_eq!(
+            check_def(SEED_EXAMPLE_DEF),
+            Ok(Coefficients::seed_example())
+        );
     }
 
     #[test]

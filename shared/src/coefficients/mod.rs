@@ -11,7 +11,7 @@ mod key;
 mod plausible;
 mod vendor_number;
 
-pub use def::{DefError, DefWriteError, parse_def, write_def};
+pub use def::{DefError, DefWriteError, check_def, parse_def, write_def};
 pub use diff::CoefficientChange;
 pub use key::{CoefficientKey, UnknownCoefficient};
 pub use plausible::{Implausible, PlausibleRange};
