@@ -4,7 +4,7 @@ use leptos::prelude::*;
 use leptos_router::components::{A, Route, Router, Routes};
 use leptos_router::path;
 
-use crate::components::{LanguageSwitch, UserBar};
+use crate::components::{LanguageSwitch, LinkBanner, UserBar};
 use crate::live::LiveFeed;
 use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
 
@@ -34,6 +34,7 @@ pub fn App() -> impl IntoView {
                 <LanguageSwitch />
                 <UserBar />
             </header>
+            <LinkBanner />
             <main>
                 <Routes fallback=NotFound>
                     <Route path=path!("/") view=Live />

@@ -12,6 +12,7 @@ use leptos::task::spawn_local;
 use taratura_shared::api::{
     InstrumentStatus, LiveFrame, LiveMessage, LiveSample, ReferenceReading,
 };
+use taratura_shared::plot::{ReferenceHistory, SampleHistory};
 
 /// Samples kept for the plots: one minute at 10 Hz.
 pub const SAMPLES_KEPT: usize = 600;
@@ -37,6 +38,13 @@ pub struct LiveFeed {
     pub reference: RwSignal<VecDeque<ReferenceReading>>,
     /// Messages this page missed because it was too slow (the server says so).
     pub missed: RwSignal<u64>,
+    /// The last 24 h of samples for the long plots (bounded: see `taratura_shared::plot`).
+    /// Not a signal: it is large, and the plots redraw on [`LiveFeed::history_revision`].
+    pub history: StoredValue<SampleHistory>,
+    /// The last 24 h of reference readings, likewise.
+    pub reference_history: StoredValue<ReferenceHistory>,
+    /// Bumped whenever `history` or `reference_history` changes.
+    pub history_revision: RwSignal<u64>,
 }
 
 impl LiveFeed {
@@ -49,6 +57,9 @@ impl LiveFeed {
             samples: RwSignal::new(VecDeque::with_capacity(SAMPLES_KEPT)),
             reference: RwSignal::new(VecDeque::with_capacity(REFERENCE_KEPT)),
             missed: RwSignal::new(0),
+            history: StoredValue::new(SampleHistory::new()),
+            reference_history: StoredValue::new(ReferenceHistory::new()),
+            history_revision: RwSignal::new(0),
         };
         provide_context(feed);
         spawn_local(feed.run());
@@ -106,14 +117,29 @@ impl LiveFeed {
                         s.push_back(*sample);
                     }
                 });
+                self.history.update_value(|h| {
+                    for sample in &frame.samples {
+                        h.push(
+                            sample.time.timestamp_millis(),
+                            sample.variation_nt,
+                            sample.field_nt,
+                        );
+                    }
+                });
+                self.history_revision.update(|r| *r += 1);
                 self.last_frame.set(Some(frame));
             }
-            LiveMessage::Reference(reading) => self.reference.update(|r| {
-                if r.len() == REFERENCE_KEPT {
-                    r.pop_front();
-                }
-                r.push_back(reading);
-            }),
+            LiveMessage::Reference(reading) => {
+                self.reference_history
+                    .update_value(|h| h.push(reading.time.timestamp_millis(), reading.f_nt));
+                self.history_revision.update(|r| *r += 1);
+                self.reference.update(|r| {
+                    if r.len() == REFERENCE_KEPT {
+                        r.pop_front();
+                    }
+                    r.push_back(reading);
+                });
+            }
             LiveMessage::Status(status) => self.status.set(Some(*status)),
             LiveMessage::Lagged { missed } => self.missed.update(|m| *m += missed),
             LiveMessage::Calibration(_) => {}

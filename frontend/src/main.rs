@@ -10,4 +10,8 @@ mod pages;
 fn main() {
     console_error_panic_hook::set_once();
     leptos::mount::mount_to_body(app::App);
+    // For the figures (tests/src/bin/ui_bench.rs): when the app's first view is in the page.
+    if let Some(performance) = web_sys::window().and_then(|w| w.performance()) {
+        let _ = performance.mark("taratura-mounted");
+    }
 }

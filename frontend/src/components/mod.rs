@@ -2,12 +2,10 @@
 
 mod health_panel;
 mod language_switch;
-mod status_panel;
+mod link_banner;
 mod user_bar;
-mod variation_chart;
 
 pub use health_panel::HealthPanel;
 pub use language_switch::LanguageSwitch;
-pub use status_panel::StatusPanel;
+pub use link_banner::LinkBanner;
 pub use user_bar::UserBar;
-pub use variation_chart::VariationChart;

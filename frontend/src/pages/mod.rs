@@ -1,34 +1,17 @@
 //! One component per page of the navigation.
 
+mod coefficients;
+mod live;
+
 use leptos::prelude::*;
 
-use taratura_shared::Axis;
-
-use crate::components::{HealthPanel, StatusPanel, VariationChart};
-
-/// Live data from the instrument: its state and a plot per axis.
-#[component]
-pub fn Live() -> impl IntoView {
-    view! {
-        <StatusPanel />
-        <section class="panel" id="charts">
-            <h2>"Variation, last minute"</h2>
-            {Axis::ALL.into_iter().map(|axis| view! { <VariationChart axis=axis /> }).collect_view()}
-        </section>
-        <HealthPanel />
-    }
-}
+pub use coefficients::Coefficients;
+pub use live::Live;
 
 /// The guided calibration procedure.
 #[component]
 pub fn Calibrate() -> impl IntoView {
     view! { <Placeholder what="The guided calibration procedure" /> }
-}
-
-/// The instrument's coefficients and `.def` files.
-#[component]
-pub fn Coefficients() -> impl IntoView {
-    view! { <Placeholder what="Coefficients" /> }
 }
 
 /// Coefficient history across instruments and observatories.
