@@ -3,6 +3,7 @@
 pub mod browser;
 pub mod calibration;
 pub mod client;
+pub mod pages;
 pub mod server;
 
 use std::path::PathBuf;
