@@ -12,6 +12,7 @@ pub mod convert;
 pub mod filter;
 pub mod iaga;
 pub mod math;
+pub mod plot;
 pub mod procedure;
 pub mod protocol;
 pub mod reference;
