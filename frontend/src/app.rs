@@ -4,7 +4,7 @@ use leptos::prelude::*;
 use leptos_router::components::{A, Route, Router, Routes};
 use leptos_router::path;
 
-use crate::components::{LanguageSwitch, UserBar};
+use crate::components::{ControlBar, LanguageSwitch, UserBar};
 use crate::live::LiveFeed;
 use crate::pages::{Calibrate, Coefficients, Compare, History, Live, NotFound};
 
@@ -21,6 +21,7 @@ const PAGES: [(&str, &str); 5] = [
 pub fn App() -> impl IntoView {
     crate::i18n::provide_language();
     LiveFeed::provide();
+    crate::me::Me::provide();
     view! {
         <Router>
             <header class="topbar">
@@ -31,6 +32,7 @@ pub fn App() -> impl IntoView {
                         .map(|(href, key)| view! { <A href=href exact=true>{move || crate::i18n::t(key)}</A> })
                         .collect_view()}
                 </nav>
+                <ControlBar />
                 <LanguageSwitch />
                 <UserBar />
             </header>

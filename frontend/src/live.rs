@@ -10,7 +10,7 @@ use gloo_net::websocket::futures::WebSocket;
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 use taratura_shared::api::{
-    InstrumentStatus, LiveFrame, LiveMessage, LiveSample, ReferenceReading,
+    CalibrationView, InstrumentStatus, LiveFrame, LiveMessage, LiveSample, ReferenceReading,
 };
 
 /// Samples kept for the plots: one minute at 10 Hz.
@@ -37,6 +37,9 @@ pub struct LiveFeed {
     pub reference: RwSignal<VecDeque<ReferenceReading>>,
     /// Messages this page missed because it was too slow (the server says so).
     pub missed: RwSignal<u64>,
+    /// The latest view of a calibration session the server published (or the Calibrate page
+    /// fetched): every browser follows the same server-side session.
+    pub calibration: RwSignal<Option<CalibrationView>>,
 }
 
 impl LiveFeed {
@@ -49,6 +52,7 @@ impl LiveFeed {
             samples: RwSignal::new(VecDeque::with_capacity(SAMPLES_KEPT)),
             reference: RwSignal::new(VecDeque::with_capacity(REFERENCE_KEPT)),
             missed: RwSignal::new(0),
+            calibration: RwSignal::new(None),
         };
         provide_context(feed);
         spawn_local(feed.run());
@@ -116,7 +120,7 @@ impl LiveFeed {
             }),
             LiveMessage::Status(status) => self.status.set(Some(*status)),
             LiveMessage::Lagged { missed } => self.missed.update(|m| *m += missed),
-            LiveMessage::Calibration(_) => {}
+            LiveMessage::Calibration(view) => self.calibration.set(Some(*view)),
         }
     }
 }

@@ -5,6 +5,7 @@ mod app;
 mod components;
 mod i18n;
 mod live;
+mod me;
 mod pages;
 
 fn main() {
