@@ -135,7 +135,6 @@ pub fn t(key: &str) -> String {
 }
 
 /// [`t`] with `{name}` placeholders filled.
-#[allow(dead_code)] // the wizard's and the pages' formatted strings use it
 pub fn tf(key: &str, args: &[(&str, String)]) -> String {
     let mut text = t(key);
     for (name, value) in args {

@@ -145,7 +145,8 @@ impl Browser {
             .join("\n"))
     }
 
-    async fn close(mut self) {
+    /// Ends the browser session and its driver (a test with a second browser closes it so).
+    pub async fn close(mut self) {
         let _ = self.client.clone().close().await;
         let _ = self.driver.kill().await;
         let _ = std::fs::remove_dir_all(&self.profile);

@@ -1,8 +1,12 @@
 //! One component per page of the navigation.
 
+mod calibrate;
+
 use leptos::prelude::*;
 
 use taratura_shared::Axis;
+
+pub use calibrate::Calibrate;
 
 use crate::components::{HealthPanel, StatusPanel, VariationChart};
 
@@ -17,12 +21,6 @@ pub fn Live() -> impl IntoView {
         </section>
         <HealthPanel />
     }
-}
-
-/// The guided calibration procedure.
-#[component]
-pub fn Calibrate() -> impl IntoView {
-    view! { <Placeholder what="The guided calibration procedure" /> }
 }
 
 /// The instrument's coefficients and `.def` files.

@@ -1,0 +1,224 @@
+//! The step's checks, readable from two metres on a tablet: a big signed number per watched
+//! reading, green within the limit and red outside, with a bar showing where the value is
+//! against ±limit; the other checks as a short green/red list.
+
+use leptos::prelude::*;
+use taratura_shared::procedure::{Precondition, StepDirection};
+
+use super::live_checks::{LiveCheck, is_gauge, live_checks};
+use super::session::Session;
+use super::steps::{format_limit, position_word};
+use crate::i18n::{t, tf};
+use crate::live::LiveFeed;
+
+/// The checks' name in the page's language.
+pub fn check_name(p: &Precondition) -> String {
+    let sign = |d: &StepDirection| d.sign().to_string();
+    match p {
+        Precondition::OtherDacZero { axis } => tf(
+            "calibrate.check.other_dac_zero",
+            &[("axis", axis.name().into())],
+        ),
+        Precondition::TransverseReading { axis } => tf(
+            "calibrate.check.transverse",
+            &[("axis", axis.name().into())],
+        ),
+        Precondition::NullReading { axis } => {
+            tf("calibrate.check.null", &[("axis", axis.name().into())])
+        }
+        Precondition::FieldRange => t("calibrate.check.field_range"),
+        Precondition::ReferenceSamples { position } => tf(
+            "calibrate.check.reference_samples",
+            &[("position", position_word(*position))],
+        ),
+        Precondition::Part2Reading { axis } => {
+            tf("calibrate.check.part2", &[("axis", axis.name().into())])
+        }
+        Precondition::StepCode { axis, direction } => tf(
+            "calibrate.check.step_code",
+            &[("axis", axis.name().into()), ("sign", sign(direction))],
+        ),
+        Precondition::StepReading { axis, direction } => tf(
+            "calibrate.check.step_reading",
+            &[("axis", axis.name().into()), ("sign", sign(direction))],
+        ),
+        Precondition::InMeasuringRange { axis } => {
+            tf("calibrate.check.in_range", &[("axis", axis.name().into())])
+        }
+        Precondition::DacAtBaseline { axis } => tf(
+            "calibrate.check.dac_at_baseline",
+            &[("axis", axis.name().into())],
+        ),
+        Precondition::StepMatchesPlan { axis, direction } => tf(
+            "calibrate.check.step_matches_plan",
+            &[("axis", axis.name().into()), ("sign", sign(direction))],
+        ),
+        Precondition::CoefficientMatches { axis, coefficient } => tf(
+            "calibrate.check.coefficient_matches",
+            &[
+                ("axis", axis.name().into()),
+                ("coefficient", format!("{coefficient:?}")),
+            ],
+        ),
+        Precondition::ObservationFresh => t("calibrate.check.observation_fresh"),
+    }
+}
+
+/// A stable id for a check's element (`gauge-transverse_reading-y`).
+fn check_id(p: &Precondition) -> String {
+    let json = serde_json::to_value(p).unwrap_or_default();
+    let kind = json["kind"].as_str().unwrap_or("check").to_string();
+    let mut id = kind;
+    for key in ["axis", "position", "direction", "coefficient"] {
+        if let Some(v) = json[key].as_str() {
+            id.push('-');
+            id.push_str(v);
+        }
+    }
+    id
+}
+
+/// The current step's checks, live. Reads the session and the live feed from context.
+#[component]
+pub fn LiveGauges() -> impl IntoView {
+    let session = Session::use_context();
+    let feed = LiveFeed::use_context();
+    let checks = Memo::new(move |_| {
+        session.view.with(|v| {
+            v.as_ref().map_or_else(Vec::new, |v| {
+                feed.last_frame
+                    .with(|f| live_checks(&v.step, &v.checks, f.as_ref()))
+            })
+        })
+    });
+    // The list of checks changes only with the step; the values change with every frame.
+    let kinds =
+        Memo::new(move |_| checks.with(|c| c.iter().map(|c| c.precondition).collect::<Vec<_>>()));
+    view! {
+        <Show when=move || kinds.with(|k| !k.is_empty())>
+            <section class="checks" aria-live="off">
+                <h3 class="sr-only">{move || t("calibrate.checks")}</h3>
+                <div class="gauges">
+                    {move || kinds.get().into_iter().filter(is_gauge)
+                        .map(|p| view! { <Gauge precondition=p checks=checks /> })
+                        .collect_view()}
+                </div>
+                <ul class="checklist">
+                    {move || kinds.get().into_iter().filter(|p| !is_gauge(p))
+                        .map(|p| view! { <CheckLine precondition=p checks=checks /> })
+                        .collect_view()}
+                </ul>
+            </section>
+        </Show>
+    }
+}
+
+fn find(checks: &[LiveCheck], p: &Precondition) -> Option<LiveCheck> {
+    checks.iter().find(|c| c.precondition == *p).cloned()
+}
+
+fn state_class(ok: Option<bool>) -> &'static str {
+    match ok {
+        Some(true) => "ok",
+        Some(false) => "bad",
+        None => "unknown",
+    }
+}
+
+/// One big gauge: the signed reading, the limit, and a bar from −2·limit to +2·limit.
+#[component]
+fn Gauge(
+    /// Which check this gauge shows.
+    precondition: Precondition,
+    /// The step's live checks.
+    checks: Memo<Vec<LiveCheck>>,
+) -> impl IntoView {
+    let check = Memo::new(move |_| checks.with(|c| find(c, &precondition)));
+    let digits = move || {
+        check.with(|c| {
+            let Some(c) = c else { return "—".to_string() };
+            let v = c.signed.or(c.value);
+            // Nulling is about a nanotesla: two decimals; aligning about a hundred: one.
+            let decimals = if c.limit <= 5.0 { 2 } else { 1 };
+            v.map_or_else(|| "—".into(), |v| format!("{v:+.decimals$}"))
+        })
+    };
+    let class = move || {
+        format!(
+            "gauge {}",
+            state_class(check.with(|c| c.as_ref().and_then(|c| c.ok)))
+        )
+    };
+    // Marker position in percent of the bar (−2·limit … +2·limit), clamped to the ends.
+    let marker = move || {
+        check.with(|c| {
+            let Some(c) = c else { return 50.0 };
+            let v = c.signed.or(c.value).unwrap_or(0.0);
+            let span = (2.0 * c.limit).max(f64::MIN_POSITIVE);
+            (50.0 + v / span * 50.0).clamp(0.0, 100.0)
+        })
+    };
+    let limit = move || {
+        check.with(|c| {
+            c.as_ref()
+                .map(|c| format_limit(c.limit))
+                .unwrap_or_default()
+        })
+    };
+    let id = format!("gauge-{}", check_id(&precondition));
+    view! {
+        <div class=class id=id role="group" aria-label=move || check_name(&precondition)>
+            <div class="gauge-name">{move || check_name(&precondition)}</div>
+            <div class="gauge-value"><span class="digits">{digits}</span><span class="unit">" nT"</span></div>
+            <div class="gauge-bar" aria-hidden="true">
+                <div class="gauge-zone"></div>
+                <div class="gauge-marker" style=move || format!("left: {:.1}%", marker())></div>
+            </div>
+            <div class="gauge-limit">{move || tf("calibrate.gauge.limit", &[("limit", limit())])}</div>
+        </div>
+    }
+}
+
+/// One line of the small checklist: ✓/✗, the name, the value against the limit.
+#[component]
+fn CheckLine(
+    /// Which check this line shows.
+    precondition: Precondition,
+    /// The step's live checks.
+    checks: Memo<Vec<LiveCheck>>,
+) -> impl IntoView {
+    let check = Memo::new(move |_| checks.with(|c| find(c, &precondition)));
+    let ok = move || check.with(|c| c.as_ref().and_then(|c| c.ok));
+    let mark = move || match ok() {
+        Some(true) => "✓",
+        Some(false) => "✗",
+        None => "…",
+    };
+    let value = move || {
+        check.with(|c| match c {
+            Some(LiveCheck {
+                value: Some(v),
+                limit,
+                ..
+            }) => format!("{} / {}", trim(*v), format_limit(*limit)),
+            Some(c) => format!("— / {}", format_limit(c.limit)),
+            None => String::new(),
+        })
+    };
+    view! {
+        <li class=move || format!("check {}", state_class(ok())) id=format!("check-{}", check_id(&precondition))>
+            <span class="mark" aria-hidden="true">{mark}</span>
+            <span class="name">{move || check_name(&precondition)}</span>
+            <span class="value">{value}</span>
+        </li>
+    }
+}
+
+/// A value with at most two decimals and none when whole.
+fn trim(v: f64) -> String {
+    if v.fract() == 0.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+    }
+}

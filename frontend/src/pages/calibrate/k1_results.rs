@@ -1,0 +1,190 @@
+//! Part 1 per axis: the report's K1 beside the refined one, the inputs they came from (DAC
+//! codes, reference fields, null residuals, ΔF, transverse readings, UT times) and the
+//! standard uncertainty — enough for a colleague to check the number by hand.
+
+use leptos::prelude::*;
+use taratura_shared::Axis;
+use taratura_shared::math::k1::{K1Correction, K1Result};
+use taratura_shared::procedure::Position;
+
+use super::records::{NulledPosition, nulled};
+use super::session::Session;
+use crate::i18n::{t, tf};
+
+/// What one axis' card shows.
+#[derive(Debug, Clone, PartialEq)]
+struct K1Card {
+    axis: Axis,
+    result: K1Result,
+    positions: [Option<NulledPosition>; 2],
+}
+
+/// `Ft` of each position: the field along the axis plus what the refinements took off.
+fn reference_fields(r: &K1Result) -> [f64; 2] {
+    let mut f = r.field_along_axis_nt;
+    for c in &r.corrections {
+        match c {
+            K1Correction::Misalignment { loss1_nt, loss2_nt } => {
+                f[0] += loss1_nt;
+                f[1] += loss2_nt;
+            }
+            K1Correction::SiteDifference { delta_f_nt } => {
+                f[0] += delta_f_nt;
+                f[1] += delta_f_nt;
+            }
+            K1Correction::NullResidual { .. } => {}
+        }
+    }
+    f
+}
+
+fn residuals(r: &K1Result) -> Option<[f64; 2]> {
+    r.corrections.iter().find_map(|c| match c {
+        K1Correction::NullResidual { r1_nt, r2_nt } => Some([*r1_nt, *r2_nt]),
+        _ => None,
+    })
+}
+
+fn delta_f(r: &K1Result) -> Option<f64> {
+    r.corrections.iter().find_map(|c| match c {
+        K1Correction::SiteDifference { delta_f_nt } => Some(*delta_f_nt),
+        _ => None,
+    })
+}
+
+/// Part 1 results of every axis computed so far. Reads the session from context.
+#[component]
+pub fn K1Results() -> impl IntoView {
+    let session = Session::use_context();
+    let cards = Memo::new(move |_| {
+        session.view.with(|v| {
+            let Some(v) = v else { return Vec::new() };
+            Axis::ALL
+                .into_iter()
+                .filter_map(|axis| {
+                    v.results.k1.get(axis).clone().map(|result| K1Card {
+                        axis,
+                        result,
+                        positions: [
+                            nulled(v, axis, Position::Parallel),
+                            nulled(v, axis, Position::Antiparallel),
+                        ],
+                    })
+                })
+                .collect::<Vec<_>>()
+        })
+    });
+    view! {
+        <Show when=move || cards.with(|c| !c.is_empty())>
+            <details class="results k1-results" id="k1-results" open>
+                <summary><h3>{move || t("calibrate.k1.title")}</h3></summary>
+                <div class="cards">
+                    {move || cards.get().into_iter().map(|card| view! { <K1AxisCard card=card /> }).collect_view()}
+                </div>
+            </details>
+        </Show>
+    }
+}
+
+#[component]
+fn K1AxisCard(
+    /// The axis' result and its recorded positions.
+    card: K1Card,
+) -> impl IntoView {
+    let axis = card.axis;
+    let k1 = card.result.k1;
+    let lower = axis.name().to_lowercase();
+    view! {
+        <article class="card" id=format!("k1-{lower}") data-axis=lower.clone()>
+            <h4>{move || tf("calibrate.k1.axis", &[("axis", axis.name().into())])}</h4>
+            <p class="headline">
+                <span class="label">{move || t("calibrate.k1.refined_short")}</span>
+                <span class="big-number" id=format!("k1-{lower}-refined")>{format!("{k1:.7}")}</span>
+                <span class="unit">{move || t("calibrate.unit.nt_per_code")}</span>
+            </p>
+            // A closure, so that the labels follow the language switch.
+            <dl class="facts compact">
+                {move || card_rows(&card).into_iter().map(|(k, v)| view! { <dt>{k}</dt><dd>{v}</dd> }).collect_view()}
+            </dl>
+        </article>
+    }
+}
+
+/// The card's label/value lines.
+fn card_rows(card: &K1Card) -> Vec<(String, String)> {
+    let K1Card {
+        axis,
+        result: r,
+        positions,
+    } = card;
+    let axis = *axis;
+    let f = reference_fields(r);
+    let res = residuals(r);
+    let df = delta_f(r);
+    let pair = |a: String, b: String| format!("{a} / {b}");
+    let dac = |p: &Option<NulledPosition>| {
+        p.as_ref()
+            .map_or("—".into(), |p| p.dac[axis.index()].to_string())
+    };
+    let transverse = |p: &Option<NulledPosition>| {
+        p.as_ref().map_or("—".into(), |p| {
+            let [a, b] = axis.transverse();
+            format!(
+                "{} {:+.1}, {} {:+.1}",
+                a.name(),
+                p.reading_nt[a.index()],
+                b.name(),
+                p.reading_nt[b.index()]
+            )
+        })
+    };
+    let time = |p: &Option<NulledPosition>| {
+        p.as_ref()
+            .map_or("—".into(), |p| p.time.format("%H:%M:%S").to_string())
+    };
+    vec![
+        (t("calibrate.k1.report"), format!("{:.7}", r.k1_report)),
+        (t("calibrate.k1.refined"), format!("{:.7}", r.k1)),
+        (
+            t("calibrate.k1.difference"),
+            format!("{:+.1} ppm", r.refined_minus_report_ppm),
+        ),
+        (
+            t("calibrate.k1.uncertainty"),
+            format!(
+                "{:.7} · {:.1} ppm",
+                r.uncertainty.combined_nt_per_code, r.uncertainty.combined_ppm
+            ),
+        ),
+        (
+            t("calibrate.k1.dac"),
+            pair(dac(&positions[0]), dac(&positions[1])),
+        ),
+        (
+            t("calibrate.k1.ft"),
+            pair(format!("{:.2}", f[0]), format!("{:.2}", f[1])),
+        ),
+        (
+            t("calibrate.k1.residuals"),
+            res.map_or("—".into(), |[a, b]| {
+                pair(format!("{a:+.3}"), format!("{b:+.3}"))
+            }),
+        ),
+        (
+            t("calibrate.k1.delta_f"),
+            df.map_or("—".into(), |d| format!("{d:+.2}")),
+        ),
+        (
+            t("calibrate.k1.transverse_parallel"),
+            transverse(&positions[0]),
+        ),
+        (
+            t("calibrate.k1.transverse_antiparallel"),
+            transverse(&positions[1]),
+        ),
+        (
+            t("calibrate.k1.times"),
+            pair(time(&positions[0]), time(&positions[1])),
+        ),
+    ]
+}
