@@ -60,9 +60,9 @@ impl Long {
     /// The action to start again after a restart, for those that must not be lost.
     fn pending(self) -> Option<CalibrationAction> {
         match self {
-            Long::Record => Some(CalibrationAction::Record),
-            Long::Null => Some(CalibrationAction::Null),
-            Long::Align | Long::Orient => Some(CalibrationAction::Confirm),
+            Long::Record => Some(CalibrationAction::Record {}),
+            Long::Null => Some(CalibrationAction::Null {}),
+            Long::Align | Long::Orient => Some(CalibrationAction::Confirm {}),
             Long::Write { confirm_changed } => Some(CalibrationAction::Write { confirm_changed }),
             Long::Prepare | Long::Restore => None,
         }
@@ -112,7 +112,7 @@ pub async fn act(
     let step = record.procedure.current_step_id();
     let time = instrument_now(session);
     match (&action, step) {
-        (CalibrationAction::Confirm, StepId::Align { .. }) => {
+        (CalibrationAction::Confirm {}, StepId::Align { .. }) => {
             // The sensor has just been turned: check on a frame that came after the request.
             let instrument = session.state.instrument()?;
             let mut tap = super::frames::FrameTap::new(instrument);
@@ -134,16 +134,16 @@ pub async fn act(
                 Ok(Accepted::Running)
             }
         }
-        (CalibrationAction::Confirm, StepId::K2Orient) => {
+        (CalibrationAction::Confirm {}, StepId::K2Orient) => {
             spawn(session, user, Long::Orient).await?;
             Ok(Accepted::Running)
         }
-        (CalibrationAction::Null, StepId::Null { .. }) => {
+        (CalibrationAction::Null {}, StepId::Null { .. }) => {
             spawn(session, user, Long::Null).await?;
             Ok(Accepted::Running)
         }
         (
-            CalibrationAction::Record,
+            CalibrationAction::Record {},
             StepId::FieldStability
             | StepId::Null { .. }
             | StepId::ReferenceField { .. }
@@ -169,7 +169,7 @@ pub async fn act(
             .await?;
             Ok(Accepted::Running)
         }
-        (CalibrationAction::Skip, StepId::Comparison) => {
+        (CalibrationAction::Skip {}, StepId::Comparison) => {
             session
                 .apply(user, time, Event::SkipComparison, None, |_| {})
                 .await
@@ -394,17 +394,26 @@ pub async fn spawn(session: &Arc<ActiveSession>, user: &str, long: Long) -> Resu
                 .map_err(|e| ApiError::Conflict(e.to_string())),
         )
         .await;
-        session.set_busy(None);
+        // The error is in place before the session stops looking busy: whoever sees it idle
+        // sees how the action ended.
+        session.set_last_error(failed).await;
         if long.pending().is_some()
             && let Err(error) = session.update(|record| record.pending = None).await
         {
             tracing::error!(session = session.id, %error, "cannot clear the pending action");
         }
-        session.set_last_error(failed).await;
-        session.publish().await;
+        // The next step's preparation starts while this action still shows as busy, so no
+        // client sees an idle moment in between and acts too early.
         if result.is_ok() && !matches!(long, Long::Prepare | Long::Restore | Long::Null) {
             after_change(&session, &user).await;
         }
+        if session
+            .busy()
+            .is_some_and(|b| b.action == long.name() && b.started == now)
+        {
+            session.set_busy(None);
+        }
+        session.publish().await;
     });
     *session
         .task

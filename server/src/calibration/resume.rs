@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use taratura_shared::api::{CalibrationAction, InstrumentStatus};
+use taratura_shared::api::{BusyView, CalibrationAction, InstrumentStatus};
 
 use super::actions::{self, Long, instrument_now};
 use super::ops::dac_words;
@@ -18,10 +18,26 @@ pub async fn resume_all(state: &Arc<AppState>) -> anyhow::Result<usize> {
     let count = stored.len();
     for stored in stored {
         let session = ActiveSession::new(state.clone(), stored);
+        // Busy from the first request on: nothing may act on the session before it has
+        // checked the instrument, and a client sees that it is being resumed.
+        session.set_busy(Some(BusyView {
+            action: "resume".into(),
+            phase: "waiting for the instrument after the restart".into(),
+            progress: 0.0,
+            remaining_s: 0.0,
+            settling_remaining_s: 0.0,
+            user: session.record().await.operator,
+            started: chrono::Utc::now(),
+        }));
         state.calibrations.insert(session.clone());
+        super::session::spawn_ticker(session.clone());
         tracing::info!(session = session.id, "resuming a calibration session");
         tokio::spawn(async move {
-            if let Err(error) = resume(&session).await {
+            let resumed = resume(&session).await;
+            if session.busy().is_some_and(|b| b.action == "resume") {
+                session.set_busy(None);
+            }
+            if let Err(error) = resumed {
                 tracing::error!(session = session.id, %error, "cannot resume the session");
                 session
                     .set_last_error(Some(format!("resuming after the restart failed: {error}")))
@@ -39,13 +55,45 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
     let instrument = session.state.instrument()?.clone();
     let mut status = instrument.status_changes();
     let ready = |s: &InstrumentStatus| s.recording && s.coefficients.is_some();
+    let record = session.record().await;
+    let mut started_acquisition = false;
     loop {
-        if ready(&status.borrow_and_update()) {
+        let now = status.borrow_and_update().clone();
+        if ready(&now) {
             break;
+        }
+        // Connected but not streaming: acquisition was stopped while the server was down
+        // (or by the crash in the middle of a write's stop/start). The session needs it.
+        if !started_acquisition
+            && !now.recording
+            && matches!(now.link, taratura_shared::api::LinkState::Connected { .. })
+        {
+            tokio::time::sleep(std::time::Duration::from_secs(3)).await;
+            if !instrument.status().recording {
+                started_acquisition = true;
+                let result = super::ops::execute(
+                    session,
+                    &record.operator,
+                    crate::instrument::DriverCommand::Start,
+                    serde_json::json!({"why": "resume after a restart"}),
+                )
+                .await;
+                let text = match &result {
+                    Ok(()) => "acquisition was stopped when the session resumed: started again"
+                        .to_string(),
+                    Err(e) => format!(
+                        "acquisition was stopped when the session resumed, and starting it failed: {e}"
+                    ),
+                };
+                session
+                    .note(&record.operator, chrono::Utc::now(), text, |_| {})
+                    .await?;
+                // The server's start-up read of the coefficients waits for the stream too.
+            }
+            continue;
         }
         status.changed().await?;
     }
-    let record = session.record().await;
     let step = record.procedure.current_step_id();
     let user = record
         .pending
@@ -85,21 +133,10 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
     actions::prepare(session, &user).await?;
     if let Some(pending) = record.pending {
         let name = pending.action.name();
-        session
-            .note(
-                &pending.user,
-                instrument_now(session),
-                format!(
-                    "the {name} that was running when the server stopped starts again from its \
-                     beginning"
-                ),
-                |_| {},
-            )
-            .await?;
         let long = match pending.action {
-            CalibrationAction::Record => Long::Record,
-            CalibrationAction::Null => Long::Null,
-            CalibrationAction::Confirm => match step {
+            CalibrationAction::Record {} => Long::Record,
+            CalibrationAction::Null {} => Long::Null,
+            CalibrationAction::Confirm {} => match step {
                 taratura_shared::procedure::StepId::Align { .. } => Long::Align,
                 _ => Long::Orient,
             },
@@ -112,8 +149,21 @@ async fn resume(session: &Arc<ActiveSession>) -> anyhow::Result<()> {
                 return Ok(());
             }
         };
+        session
+            .note(
+                &pending.user,
+                instrument_now(session),
+                format!(
+                    "the {name} that was running when the server stopped starts again from its \
+                     beginning"
+                ),
+                |_| {},
+            )
+            .await?;
+        // Takes over the busy state from the resume.
         actions::spawn(session, &pending.user, long).await?;
     } else {
+        session.set_busy(None);
         session.publish().await;
     }
     Ok(())

@@ -4,6 +4,7 @@
 use std::sync::{Arc, Mutex, PoisonError};
 
 use chrono::{DateTime, Utc};
+use taratura_shared::api::calibration::LIVE_EVENTS;
 use taratura_shared::api::{
     BusyView, CalibrationEventView, CalibrationStatus, CalibrationView, LiveMessage,
 };
@@ -125,9 +126,14 @@ impl ActiveSession {
         )
     }
 
-    /// Sends the view to every browser.
+    /// Sends the view to every browser (none connected: nothing to build).
     pub async fn publish(&self) {
-        let view = self.view().await;
+        if self.state.live.clients() == 0 {
+            return;
+        }
+        let mut view = self.view().await;
+        let skip = view.events.len().saturating_sub(LIVE_EVENTS);
+        view.events.drain(..skip);
         self.state
             .live
             .publish(&LiveMessage::Calibration(Box::new(view)));
@@ -237,6 +243,26 @@ impl ActiveSession {
     }
 }
 
+/// How often an active session's view goes out when nothing else announces it: the live checks
+/// (transverse readings, the null) change with every frame, and observers follow them.
+const TICK: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Publishes the session's view once a second while it is active and idle (a busy action
+/// publishes its own progress); ends when the session ends or leaves the registry.
+pub fn spawn_ticker(session: Arc<ActiveSession>) {
+    tokio::spawn(async move {
+        loop {
+            tokio::time::sleep(TICK).await;
+            if session.state.calibrations.get(session.id).is_none() {
+                return;
+            }
+            if session.busy().is_none() {
+                session.publish().await;
+            }
+        }
+    });
+}
+
 fn finish(record: &mut CalibrationRecord, status: CalibrationStatus, time: DateTime<Utc>) {
     record.status = status;
     record.finished = Some(time);
@@ -275,5 +301,6 @@ pub fn view_of(
         dac_at_start: record.dac_at_start,
         restore_dac: record.restore_dac,
         events: entries.to_vec(),
+        events_total: entries.len(),
     }
 }
