@@ -31,18 +31,18 @@ fn step_buttons(step: &StepId) -> Vec<(&'static str, &'static str, Option<Calibr
         StepId::Align { .. } | StepId::K2Orient => vec![(
             "confirm",
             "calibrate.action.confirm",
-            Some(CalibrationAction::Confirm),
+            Some(CalibrationAction::Confirm {}),
         )],
         StepId::Null { .. } => vec![
             (
                 "null",
                 "calibrate.action.null",
-                Some(CalibrationAction::Null),
+                Some(CalibrationAction::Null {}),
             ),
             (
                 "record",
                 "calibrate.action.record",
-                Some(CalibrationAction::Record),
+                Some(CalibrationAction::Record {}),
             ),
         ],
         StepId::FieldStability
@@ -51,7 +51,7 @@ fn step_buttons(step: &StepId) -> Vec<(&'static str, &'static str, Option<Calibr
         | StepId::K2Measure { .. } => vec![(
             "record",
             "calibrate.action.record",
-            Some(CalibrationAction::Record),
+            Some(CalibrationAction::Record {}),
         )],
         // A write asks first: the dialog sends it.
         StepId::WriteK1 | StepId::WriteK2 { .. } => {
@@ -60,7 +60,7 @@ fn step_buttons(step: &StepId) -> Vec<(&'static str, &'static str, Option<Calibr
         StepId::Comparison => vec![(
             "skip",
             "calibrate.action.skip",
-            Some(CalibrationAction::Skip),
+            Some(CalibrationAction::Skip {}),
         )],
         StepId::Done | StepId::Aborted => Vec::new(),
     }

@@ -94,20 +94,49 @@ pub fn LiveGauges() -> impl IntoView {
     // The list of checks changes only with the step; the values change with every frame.
     let kinds =
         Memo::new(move |_| checks.with(|c| c.iter().map(|c| c.precondition).collect::<Vec<_>>()));
+    // The axis being nulled comes first and widest: it is the one the operator watches.
+    let gauges = move || {
+        let mut list: Vec<Precondition> = kinds.get().into_iter().filter(is_gauge).collect();
+        list.sort_by_key(|p| !matches!(p, Precondition::NullReading { .. }));
+        list
+    };
+    // Checks nothing has measured yet (judged by the server on the action's own data) would
+    // only show dashes: they are left out until they have a value.
+    let known = move |want_ok: bool| {
+        checks.with(|c| {
+            c.iter()
+                .filter(|c| !is_gauge(&c.precondition))
+                .filter(|c| c.ok.is_some_and(|ok| ok == want_ok))
+                .map(|c| c.precondition)
+                .collect::<Vec<_>>()
+        })
+    };
+    let failing = Memo::new(move |_| known(false));
+    let passing = Memo::new(move |_| known(true));
     view! {
         <Show when=move || kinds.with(|k| !k.is_empty())>
             <section class="checks" aria-live="off">
                 <h3 class="sr-only">{move || t("calibrate.checks")}</h3>
                 <div class="gauges">
-                    {move || kinds.get().into_iter().filter(is_gauge)
+                    {move || gauges().into_iter()
                         .map(|p| view! { <Gauge precondition=p checks=checks /> })
                         .collect_view()}
                 </div>
-                <ul class="checklist">
-                    {move || kinds.get().into_iter().filter(|p| !is_gauge(p))
+                <ul class="checklist failing">
+                    {move || failing.get().into_iter()
                         .map(|p| view! { <CheckLine precondition=p checks=checks /> })
                         .collect_view()}
                 </ul>
+                <Show when=move || passing.with(|p| !p.is_empty())>
+                    <details class="passing-checks">
+                        <summary class="ok">{move || tf("calibrate.checks_passed", &[("count", passing.with(Vec::len).to_string())])}</summary>
+                        <ul class="checklist">
+                            {move || passing.get().into_iter()
+                                .map(|p| view! { <CheckLine precondition=p checks=checks /> })
+                                .collect_view()}
+                        </ul>
+                    </details>
+                </Show>
             </section>
         </Show>
     }
@@ -200,8 +229,14 @@ fn CheckLine(
                 value: Some(v),
                 limit,
                 ..
-            }) => format!("{} / {}", trim(*v), format_limit(*limit)),
-            Some(c) => format!("— / {}", format_limit(c.limit)),
+            }) => tf(
+                "calibrate.check.value_limit",
+                &[("value", trim(*v)), ("limit", format_limit(*limit))],
+            ),
+            Some(c) => tf(
+                "calibrate.check.value_limit",
+                &[("value", "—".into()), ("limit", format_limit(c.limit))],
+            ),
             None => String::new(),
         })
     };

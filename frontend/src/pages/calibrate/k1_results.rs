@@ -74,9 +74,15 @@ pub fn K1Results() -> impl IntoView {
                 .collect::<Vec<_>>()
         })
     });
+    // Open while part 1 runs and at the end; folded away in part 2, where K2 matters.
+    let open = move || {
+        session.step.with(|s| {
+            s.is_none_or(|s| !matches!(s.part(), taratura_shared::procedure::Part::K2 | taratura_shared::procedure::Part::Comparison))
+        })
+    };
     view! {
         <Show when=move || cards.with(|c| !c.is_empty())>
-            <details class="results k1-results" id="k1-results" open>
+            <details class="results k1-results" id="k1-results" open=open>
                 <summary><h3>{move || t("calibrate.k1.title")}</h3></summary>
                 <div class="cards">
                     {move || cards.get().into_iter().map(|card| view! { <K1AxisCard card=card /> }).collect_view()}
@@ -94,6 +100,7 @@ fn K1AxisCard(
     let axis = card.axis;
     let k1 = card.result.k1;
     let lower = axis.name().to_lowercase();
+    let card_for_rows = card.clone();
     view! {
         <article class="card" id=format!("k1-{lower}") data-axis=lower.clone()>
             <h4>{move || tf("calibrate.k1.axis", &[("axis", axis.name().into())])}</h4>
@@ -102,46 +109,33 @@ fn K1AxisCard(
                 <span class="big-number" id=format!("k1-{lower}-refined")>{format!("{k1:.7}")}</span>
                 <span class="unit">{move || t("calibrate.unit.nt_per_code")}</span>
             </p>
-            // A closure, so that the labels follow the language switch.
+            // Closures, so that the labels follow the language switch.
             <dl class="facts compact">
-                {move || card_rows(&card).into_iter().map(|(k, v)| view! { <dt>{k}</dt><dd>{v}</dd> }).collect_view()}
+                {move || summary_rows(&card_for_rows).into_iter().map(|(k, v)| view! { <dt>{k}</dt><dd>{v}</dd> }).collect_view()}
             </dl>
+            <div class="table-scroll">
+                <table class="numbers positions">
+                    <thead>
+                        <tr>
+                            <th scope="col"></th>
+                            <th scope="col">{move || t("calibrate.position.parallel")}</th>
+                            <th scope="col">{move || t("calibrate.position.antiparallel")}</th>
+                        </tr>
+                    </thead>
+                    <tbody>
+                        {move || position_rows(&card).into_iter().map(|(k, a, b)| view! {
+                            <tr><th scope="row">{k}</th><td>{a}</td><td>{b}</td></tr>
+                        }).collect_view()}
+                    </tbody>
+                </table>
+            </div>
         </article>
     }
 }
 
-/// The card's label/value lines.
-fn card_rows(card: &K1Card) -> Vec<(String, String)> {
-    let K1Card {
-        axis,
-        result: r,
-        positions,
-    } = card;
-    let axis = *axis;
-    let f = reference_fields(r);
-    let res = residuals(r);
-    let df = delta_f(r);
-    let pair = |a: String, b: String| format!("{a} / {b}");
-    let dac = |p: &Option<NulledPosition>| {
-        p.as_ref()
-            .map_or("—".into(), |p| p.dac[axis.index()].to_string())
-    };
-    let transverse = |p: &Option<NulledPosition>| {
-        p.as_ref().map_or("—".into(), |p| {
-            let [a, b] = axis.transverse();
-            format!(
-                "{} {:+.1}, {} {:+.1}",
-                a.name(),
-                p.reading_nt[a.index()],
-                b.name(),
-                p.reading_nt[b.index()]
-            )
-        })
-    };
-    let time = |p: &Option<NulledPosition>| {
-        p.as_ref()
-            .map_or("—".into(), |p| p.time.format("%H:%M:%S").to_string())
-    };
+/// K1 both ways, their difference, the uncertainty and ΔF.
+fn summary_rows(card: &K1Card) -> Vec<(String, String)> {
+    let r = &card.result;
     vec![
         (t("calibrate.k1.report"), format!("{:.7}", r.k1_report)),
         (t("calibrate.k1.refined"), format!("{:.7}", r.k1)),
@@ -157,34 +151,47 @@ fn card_rows(card: &K1Card) -> Vec<(String, String)> {
             ),
         ),
         (
-            t("calibrate.k1.dac"),
-            pair(dac(&positions[0]), dac(&positions[1])),
-        ),
-        (
-            t("calibrate.k1.ft"),
-            pair(format!("{:.2}", f[0]), format!("{:.2}", f[1])),
-        ),
-        (
-            t("calibrate.k1.residuals"),
-            res.map_or("—".into(), |[a, b]| {
-                pair(format!("{a:+.3}"), format!("{b:+.3}"))
-            }),
-        ),
-        (
             t("calibrate.k1.delta_f"),
-            df.map_or("—".into(), |d| format!("{d:+.2}")),
+            delta_f(r).map_or("—".into(), |d| format!("{d:+.2}")),
+        ),
+    ]
+}
+
+/// The inputs per position: (label, parallel, antiparallel).
+fn position_rows(card: &K1Card) -> Vec<(String, String, String)> {
+    let K1Card {
+        axis,
+        result: r,
+        positions,
+    } = card;
+    let axis = *axis;
+    let f = reference_fields(r);
+    let res = residuals(r);
+    let each = |pick: &dyn Fn(&NulledPosition) -> String| {
+        [&positions[0], &positions[1]].map(|p| p.as_ref().map_or("—".into(), pick))
+    };
+    let [dac1, dac2] = each(&|p| p.dac[axis.index()].to_string());
+    let [time1, time2] = each(&|p| p.time.format("%H:%M:%S").to_string());
+    let [a, b] = axis.transverse();
+    let [a1, a2] = each(&|p| format!("{:+.1}", p.reading_nt[a.index()]));
+    let [b1, b2] = each(&|p| format!("{:+.1}", p.reading_nt[b.index()]));
+    let (r1, r2) = res.map_or(("—".into(), "—".into()), |[x, y]| {
+        (format!("{x:+.3}"), format!("{y:+.3}"))
+    });
+    vec![
+        (t("calibrate.k1.dac"), dac1, dac2),
+        (t("calibrate.k1.ft"), format!("{:.2}", f[0]), format!("{:.2}", f[1])),
+        (t("calibrate.k1.residuals"), r1, r2),
+        (
+            tf("calibrate.k1.transverse", &[("axis", a.name().into())]),
+            a1,
+            a2,
         ),
         (
-            t("calibrate.k1.transverse_parallel"),
-            transverse(&positions[0]),
+            tf("calibrate.k1.transverse", &[("axis", b.name().into())]),
+            b1,
+            b2,
         ),
-        (
-            t("calibrate.k1.transverse_antiparallel"),
-            transverse(&positions[1]),
-        ),
-        (
-            t("calibrate.k1.times"),
-            pair(time(&positions[0]), time(&positions[1])),
-        ),
+        (t("calibrate.k1.times"), time1, time2),
     ]
 }

@@ -21,10 +21,14 @@ pub fn K2Plot(
     let canvas = NodeRef::<Canvas>::new();
     Effect::new(move |_| {
         // Labels follow the language.
-        let x_label = t("calibrate.k2.plot_x");
-        let y_label = t("calibrate.k2.plot_y");
+        let labels = PlotLabels {
+            x: t("calibrate.k2.plot_x"),
+            y: t("calibrate.k2.plot_y"),
+            reference: t("calibrate.k2.plot_45"),
+            fit: t("calibrate.k2.plot_fit"),
+        };
         if let Some(element) = canvas.get()
-            && let Err(e) = draw(element, &line, &x_label, &y_label)
+            && let Err(e) = draw(element, &line, &labels)
         {
             leptos::logging::warn!("K2 plot failed: {e}");
         }
@@ -32,12 +36,26 @@ pub fn K2Plot(
     view! { <canvas class="k2-plot" id=id node_ref=canvas width="520" height="360"></canvas> }
 }
 
+/// The plot's words, in the page's language.
+struct PlotLabels {
+    x: String,
+    y: String,
+    reference: String,
+    fit: String,
+}
+
 fn draw(
     canvas: web_sys::HtmlCanvasElement,
     line: &ThreePointLine,
-    x_label: &str,
-    y_label: &str,
+    labels: &PlotLabels,
 ) -> Result<(), String> {
+    let PlotLabels {
+        x: x_label,
+        y: y_label,
+        reference: reference_label,
+        fit: fit_label,
+    } = labels;
+    let (x_label, y_label, reference_label) = (x_label.as_str(), y_label.as_str(), reference_label.clone());
     let backend = CanvasBackend::with_canvas_object(canvas).ok_or("no 2D context")?;
     let root = backend.into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -67,16 +85,18 @@ fn draw(
         .draw()
         .map_err(|e| e.to_string())?;
     let grey = RGBColor(0x8a, 0x93, 0xa3);
+    // A wide light band: still visible when the fit lies exactly on it (after calibration).
+    let band = RGBColor(0xc9, 0xd3, 0xe0);
     let blue = RGBColor(0x0f, 0x5f, 0xa8);
     let red = RGBColor(0xb3, 0x26, 0x1e);
     chart
         .draw_series(LineSeries::new(
             [(-extent, -extent), (extent, extent)],
-            grey.stroke_width(1),
+            band.stroke_width(8),
         ))
         .map_err(|e| e.to_string())?
-        .label("45°")
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], grey.stroke_width(1)));
+        .label(reference_label)
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], band.stroke_width(8)));
     let fit = |x: f64| line.slope * x + line.intercept_nt;
     chart
         .draw_series(LineSeries::new(
@@ -84,7 +104,7 @@ fn draw(
             blue.stroke_width(2),
         ))
         .map_err(|e| e.to_string())?
-        .label(format!("{:.4}°", line.angle_deg))
+        .label(format!("{fit_label} {:.4}°", line.angle_deg))
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], blue.stroke_width(2)));
     chart
         .draw_series(

@@ -33,7 +33,7 @@ pub fn K2Results() -> impl IntoView {
     });
     view! {
         <Show when=move || axes.with(|a| !a.is_empty())>
-            <details class="results k2-results" id="k2-results" open>
+            <details class="results k2-results" id="k2-results" open=true>
                 <summary><h3>{move || t("calibrate.k2.title")}</h3></summary>
                 <div class="cards">
                     {move || axes.get().into_iter().map(|(axis, iterations, converged)| view! {

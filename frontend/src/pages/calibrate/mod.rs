@@ -72,6 +72,23 @@ fn FeedWarning() -> impl IntoView {
     }
 }
 
+/// The instrument as it identified itself, in the page's language.
+fn instrument_words(i: &taratura_shared::api::InstrumentIdentity) -> String {
+    let mut words = i.model.clone();
+    if let Some(serial) = i.serial_number {
+        words.push_str(&format!(" #{serial}"));
+    }
+    if let Some(station) = i.station {
+        words.push(' ');
+        words.push_str(&tf("calibrate.session.station", &[("station", station.to_string())]));
+    }
+    if i.serial_number.is_none() && i.station.is_none() {
+        words.push(' ');
+        words.push_str(&tf("calibrate.session.port", &[("port", i.port.clone())]));
+    }
+    words
+}
+
 /// The session: its heading, the current step's screen, results and history.
 #[component]
 fn Wizard() -> impl IntoView {
@@ -83,7 +100,7 @@ fn Wizard() -> impl IntoView {
                     "calibrate.session.head",
                     &[
                         ("id", v.id.to_string()),
-                        ("instrument", v.instrument.key()),
+                        ("instrument", instrument_words(&v.instrument)),
                         ("operator", v.operator.clone()),
                         ("started", v.started.format("%Y-%m-%d %H:%M").to_string()),
                     ],

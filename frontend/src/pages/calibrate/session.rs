@@ -2,6 +2,10 @@
 //! active session (`GET /api/calibrations`, newest first), follows it on the live stream
 //! (`{"type": "calibration", …}` in [`LiveFeed::calibration`]) and fetches it again whenever
 //! the stream (re)opens, so a closed browser or a network hiccup loses nothing.
+//!
+//! A live message carries only the newest entries of the history (`events_total` says how
+//! many there are); the page keeps the whole history by joining them to what it already has,
+//! and fetches the session again when it has a gap.
 
 use leptos::prelude::*;
 use leptos::task::spawn_local;
@@ -30,7 +34,55 @@ pub struct Session {
     pub loaded: RwSignal<bool>,
     /// An action request is on its way (its buttons are disabled until it answers).
     pub sending: RwSignal<bool>,
-    feed: LiveFeed,
+    /// The newest view with its whole history.
+    full: RwSignal<Option<CalibrationView>>,
+    /// A fetch of the whole session is under way (one at a time).
+    fetching: RwSignal<bool>,
+}
+
+/// How a received view relates to the one shown.
+enum Merge {
+    /// Newer, with its whole history (joined to the known one where needed).
+    Complete(CalibrationView),
+    /// Newer, but the history has a gap: show it and fetch the session.
+    Gap(CalibrationView),
+    /// Older than what is shown (a late answer): ignored.
+    Stale,
+}
+
+/// The number of history entries `view` says there are.
+fn total(view: &CalibrationView) -> usize {
+    view.events_total.max(view.events.len())
+}
+
+fn merge(current: Option<&CalibrationView>, mut view: CalibrationView) -> Merge {
+    let missing = total(&view) - view.events.len();
+    let current = match current {
+        Some(c) if c.id == view.id => c,
+        Some(c) if view.id < c.id => return Merge::Stale,
+        _ => {
+            return if missing == 0 {
+                Merge::Complete(view)
+            } else {
+                Merge::Gap(view)
+            };
+        }
+    };
+    if total(&view) < total(current) {
+        return Merge::Stale;
+    }
+    if missing == 0 {
+        return Merge::Complete(view);
+    }
+    // The history only grows: the first `missing` entries are the ones already known.
+    if current.events.len() == total(current) && current.events.len() >= missing {
+        let mut events = current.events[..missing].to_vec();
+        events.append(&mut view.events);
+        view.events = events;
+        Merge::Complete(view)
+    } else {
+        Merge::Gap(view)
+    }
 }
 
 impl Session {
@@ -38,11 +90,8 @@ impl Session {
     pub fn provide() -> Session {
         let feed = LiveFeed::use_context();
         let dismissed = RwSignal::new(None::<i64>);
-        let view = Memo::new(move |_| {
-            feed.calibration
-                .get()
-                .filter(|v| dismissed.get() != Some(v.id))
-        });
+        let full = RwSignal::new(None::<CalibrationView>);
+        let view = Memo::new(move |_| full.get().filter(|v| dismissed.get() != Some(v.id)));
         let session = Session {
             view,
             step: Memo::new(move |_| view.with(|v| v.as_ref().map(|v| v.step.id))),
@@ -57,9 +106,16 @@ impl Session {
             dismissed,
             loaded: RwSignal::new(false),
             sending: RwSignal::new(false),
-            feed,
+            full,
+            fetching: RwSignal::new(false),
         };
         provide_context(session);
+        // Every view the live stream brings.
+        Effect::new(move |_| {
+            if let Some(view) = feed.calibration.get() {
+                session.accept(view);
+            }
+        });
         // Whenever the stream (re)opens, messages may have been missed: look again.
         Effect::new(move |previous: Option<bool>| {
             let open = feed.state.get() == FeedState::Open;
@@ -92,19 +148,33 @@ impl Session {
         });
     }
 
-    /// Shows `view` unless what is shown is newer (more history, or a later session).
+    /// Shows `view` unless what is shown is newer; fetches the whole session when the
+    /// history it joins has a gap.
     pub fn accept(self, view: CalibrationView) {
-        let newer = self
-            .feed
-            .calibration
-            .with_untracked(|current| match current {
-                None => true,
-                Some(current) if current.id != view.id => view.id > current.id,
-                Some(current) => view.events.len() >= current.events.len(),
-            });
-        if newer {
-            self.feed.calibration.set(Some(view));
+        let id = view.id;
+        match self.full.with_untracked(|current| merge(current.as_ref(), view)) {
+            Merge::Complete(view) => self.full.set(Some(view)),
+            Merge::Gap(view) => {
+                self.full.set(Some(view));
+                self.fetch(id);
+            }
+            Merge::Stale => {}
         }
+    }
+
+    /// Fetches session `id` in full.
+    fn fetch(self, id: i64) {
+        if self.fetching.get_untracked() {
+            return;
+        }
+        self.fetching.set(true);
+        spawn_local(async move {
+            match get_json::<CalibrationView>(&format!("/api/calibrations/{id}")).await {
+                Ok(view) => self.accept(view),
+                Err(message) => self.load_error.set(Some(message)),
+            }
+            self.fetching.set(false);
+        });
     }
 
     /// Sends `action` to the shown session; the answer's view is shown, and an error comes

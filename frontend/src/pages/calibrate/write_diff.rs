@@ -71,7 +71,7 @@ pub fn planned(view: &CalibrationView) -> Vec<PlannedChange> {
 /// A coefficient with enough digits to see a ppm change.
 pub fn coefficient_text(v: f64) -> String {
     if v != 0.0 && v.abs() < 1e-2 {
-        format!("{v:.6e}")
+        format!("{v:.7e}")
     } else {
         format!("{v:.7}")
     }
