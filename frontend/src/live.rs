@@ -10,7 +10,7 @@ use gloo_net::websocket::futures::WebSocket;
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 use taratura_shared::api::{
-    InstrumentStatus, LiveFrame, LiveMessage, LiveSample, ReferenceReading,
+    CalibrationView, InstrumentStatus, LiveFrame, LiveMessage, LiveSample, ReferenceReading,
 };
 use taratura_shared::plot::{ReferenceHistory, SampleHistory};
 
@@ -45,6 +45,9 @@ pub struct LiveFeed {
     pub reference_history: StoredValue<ReferenceHistory>,
     /// Bumped whenever `history` or `reference_history` changes.
     pub history_revision: RwSignal<u64>,
+    /// The latest view of a calibration session the server published (or the Calibrate page
+    /// fetched): every browser follows the same server-side session.
+    pub calibration: RwSignal<Option<CalibrationView>>,
 }
 
 impl LiveFeed {
@@ -60,6 +63,7 @@ impl LiveFeed {
             history: StoredValue::new(SampleHistory::new()),
             reference_history: StoredValue::new(ReferenceHistory::new()),
             history_revision: RwSignal::new(0),
+            calibration: RwSignal::new(None),
         };
         provide_context(feed);
         spawn_local(feed.run());
@@ -142,7 +146,7 @@ impl LiveFeed {
             }
             LiveMessage::Status(status) => self.status.set(Some(*status)),
             LiveMessage::Lagged { missed } => self.missed.update(|m| *m += missed),
-            LiveMessage::Calibration(_) => {}
+            LiveMessage::Calibration(view) => self.calibration.set(Some(*view)),
         }
     }
 }

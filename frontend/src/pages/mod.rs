@@ -1,18 +1,14 @@
 //! One component per page of the navigation.
 
+mod calibrate;
 mod coefficients;
 mod live;
 
 use leptos::prelude::*;
 
+pub use calibrate::Calibrate;
 pub use coefficients::Coefficients;
 pub use live::Live;
-
-/// The guided calibration procedure.
-#[component]
-pub fn Calibrate() -> impl IntoView {
-    view! { <Placeholder what="The guided calibration procedure" /> }
-}
 
 /// Coefficient history across instruments and observatories.
 #[component]
