@@ -172,9 +172,14 @@ fn Gauge(
             v.map_or_else(|| "—".into(), |v| format!("{v:+.decimals$}"))
         })
     };
+    let primary = if matches!(precondition, Precondition::NullReading { .. }) {
+        " primary"
+    } else {
+        ""
+    };
     let class = move || {
         format!(
-            "gauge {}",
+            "gauge{primary} {}",
             state_class(check.with(|c| c.as_ref().and_then(|c| c.ok)))
         )
     };

@@ -77,7 +77,13 @@ pub fn K1Results() -> impl IntoView {
     // Open while part 1 runs and at the end; folded away in part 2, where K2 matters.
     let open = move || {
         session.step.with(|s| {
-            s.is_none_or(|s| !matches!(s.part(), taratura_shared::procedure::Part::K2 | taratura_shared::procedure::Part::Comparison))
+            s.is_none_or(|s| {
+                !matches!(
+                    s.part(),
+                    taratura_shared::procedure::Part::K2
+                        | taratura_shared::procedure::Part::Comparison
+                )
+            })
         })
     };
     view! {
@@ -180,7 +186,11 @@ fn position_rows(card: &K1Card) -> Vec<(String, String, String)> {
     });
     vec![
         (t("calibrate.k1.dac"), dac1, dac2),
-        (t("calibrate.k1.ft"), format!("{:.2}", f[0]), format!("{:.2}", f[1])),
+        (
+            t("calibrate.k1.ft"),
+            format!("{:.2}", f[0]),
+            format!("{:.2}", f[1]),
+        ),
         (t("calibrate.k1.residuals"), r1, r2),
         (
             tf("calibrate.k1.transverse", &[("axis", a.name().into())]),

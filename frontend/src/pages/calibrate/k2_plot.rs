@@ -55,7 +55,8 @@ fn draw(
         reference: reference_label,
         fit: fit_label,
     } = labels;
-    let (x_label, y_label, reference_label) = (x_label.as_str(), y_label.as_str(), reference_label.clone());
+    let (x_label, y_label, reference_label) =
+        (x_label.as_str(), y_label.as_str(), reference_label.clone());
     let backend = CanvasBackend::with_canvas_object(canvas).ok_or("no 2D context")?;
     let root = backend.into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;

@@ -80,7 +80,10 @@ fn instrument_words(i: &taratura_shared::api::InstrumentIdentity) -> String {
     }
     if let Some(station) = i.station {
         words.push(' ');
-        words.push_str(&tf("calibrate.session.station", &[("station", station.to_string())]));
+        words.push_str(&tf(
+            "calibrate.session.station",
+            &[("station", station.to_string())],
+        ));
     }
     if i.serial_number.is_none() && i.station.is_none() {
         words.push(' ');

@@ -152,7 +152,10 @@ impl Session {
     /// history it joins has a gap.
     pub fn accept(self, view: CalibrationView) {
         let id = view.id;
-        match self.full.with_untracked(|current| merge(current.as_ref(), view)) {
+        match self
+            .full
+            .with_untracked(|current| merge(current.as_ref(), view))
+        {
             Merge::Complete(view) => self.full.set(Some(view)),
             Merge::Gap(view) => {
                 self.full.set(Some(view));

@@ -54,7 +54,10 @@ pub fn SimulatorPanel() -> impl IntoView {
         spawn_local(async move {
             let result = post_json::<_, Value>(&format!("/api/simulator/{path}"), &body).await;
             message.set(Some(match result {
-                Ok(_) => (true, crate::i18n::tf("calibrate.sim.done", &[("what", done)])),
+                Ok(_) => (
+                    true,
+                    crate::i18n::tf("calibrate.sim.done", &[("what", done)]),
+                ),
                 Err(e) => (false, e),
             }));
         });
