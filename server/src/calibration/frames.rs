@@ -82,6 +82,11 @@ pub enum StreamError {
          set them; measure again"
     )]
     DacChanged { from: [i16; 3], to: [i16; 3] },
+    #[error(
+        "the DAC codes {wanted:?} did not show in the frames within 15 s (they show {shown:?}): \
+         the command was lost or the instrument refused it"
+    )]
+    DacNotApplied { wanted: [i16; 3], shown: [i16; 3] },
 }
 
 /// A session's subscription to the frames.
@@ -118,20 +123,29 @@ impl FrameTap {
     /// Waits for a frame whose DAC codes are `dac` (after a DAC command); returns it: its time
     /// is when the change took effect, from which the settling time counts.
     pub async fn until_dac(&mut self, dac: [i16; 3]) -> Result<Second, StreamError> {
-        // The firmware applies a DAC code within a frame or two; 10 frames is a lost command.
-        for _ in 0..10 {
-            let second = self.next().await?;
-            if second.dac == dac {
-                return Ok(second);
+        // The firmware applies a DAC code within a frame or two, but the command's round trip
+        // is wall time: with the simulator many times faster than real time, or a loaded
+        // machine, many frames pass first. Give it what a real instrument would need, counted
+        // in wall time, and check the last frame too.
+        let deadline = tokio::time::Instant::now() + DAC_TIMEOUT;
+        let mut last = self.next().await?;
+        loop {
+            if last.dac == dac {
+                return Ok(last);
             }
+            if tokio::time::Instant::now() >= deadline {
+                return Err(StreamError::DacNotApplied {
+                    wanted: dac,
+                    shown: last.dac,
+                });
+            }
+            last = self.next().await?;
         }
-        let last = self.next().await?;
-        Err(StreamError::DacChanged {
-            from: dac,
-            to: last.dac,
-        })
     }
 }
+
+/// How long a DAC command may take to show in the frames (wall time).
+pub const DAC_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(15);
 
 /// Statistics of one axis' samples, with their names.
 pub fn axis_windows(
