@@ -88,13 +88,29 @@ async fn one(
     )))
 }
 
-/// Audits an attempt on a calibration, refused or not.
-async fn audit(
+/// Audits an attempt on a calibration, refused or not: `Ok(outcome)` or the error.
+async fn audit<T>(
     state: &AppState,
     user: &str,
     command: &str,
     arguments: serde_json::Value,
-    result: &Result<String, ApiError>,
+    result: &Result<T, ApiError>,
+    outcome: impl FnOnce(&T) -> String,
+) -> Result<(), ApiError> {
+    let (outcome, ok) = match result {
+        Ok(value) => (outcome(value), true),
+        Err(e) => (e.to_string(), false),
+    };
+    audit_entry(state, user, command, arguments, outcome, ok).await
+}
+
+async fn audit_entry(
+    state: &AppState,
+    user: &str,
+    command: &str,
+    arguments: serde_json::Value,
+    outcome: String,
+    ok: bool,
 ) -> Result<(), ApiError> {
     state
         .storage
@@ -103,27 +119,44 @@ async fn audit(
             user: user.to_string(),
             command: command.to_string(),
             arguments,
-            outcome: match result {
-                Ok(outcome) => outcome.clone(),
-                Err(e) => e.to_string(),
-            },
-            ok: result.is_ok(),
+            outcome,
+            ok,
         })
         .await?;
     Ok(())
 }
 
-/// Observers and bodies that are not JSON are refused (and audited) before anything else.
-fn refused<T>(
-    user: &taratura_shared::api::UserInfo,
-    body: &Result<ApiJson<T>, ApiError>,
-) -> Option<ApiError> {
-    match (&user.role, body) {
-        (Role::Observer, _) => Some(ApiError::Forbidden(
+/// Refuses observers and bodies that are not JSON before anything else, auditing the
+/// refusal; otherwise the operator and the request.
+async fn admit<T>(
+    state: &AppState,
+    user: taratura_shared::api::UserInfo,
+    command: &str,
+    arguments: &serde_json::Value,
+    body: Result<ApiJson<T>, ApiError>,
+) -> Result<(Operator, T), ApiError> {
+    let admitted = match (user.role, body) {
+        (Role::Observer, _) => Err(ApiError::Forbidden(
             "observers cannot run a calibration".into(),
         )),
-        (Role::Operator, Err(error)) => Some(ApiError::BadRequest(error.to_string())),
-        (Role::Operator, Ok(_)) => None,
+        (Role::Operator, Err(error)) => Err(ApiError::BadRequest(error.to_string())),
+        (Role::Operator, Ok(ApiJson(request))) => Ok(request),
+    };
+    match admitted {
+        Ok(request) => Ok((Operator(user), request)),
+        Err(error) => {
+            let outcome = error.to_string();
+            audit_entry(
+                state,
+                &user.name,
+                command,
+                arguments.clone(),
+                outcome,
+                false,
+            )
+            .await?;
+            Err(error)
+        }
     }
 }
 
@@ -137,17 +170,7 @@ async fn create(
         .ok()
         .and_then(|ApiJson(b)| serde_json::to_value(b).ok())
         .unwrap_or_default();
-    if let Some(error) = refused(&user, &body) {
-        let result: Result<String, ApiError> = Err(error);
-        audit(&state, &user.name, "calibration start", arguments, &result).await?;
-        return Err(result
-            .err()
-            .unwrap_or_else(|| ApiError::BadRequest("refused".into())));
-    }
-    let Ok(ApiJson(request)) = body else {
-        return Err(ApiError::BadRequest("invalid request body".into()));
-    };
-    let operator = Operator(user);
+    let (operator, request) = admit(&state, user, "calibration start", &arguments, body).await?;
     // In a task of its own: a browser that goes away mid-start cannot skip the audit.
     let task_state = state.clone();
     let task = tokio::spawn(async move {
@@ -156,16 +179,13 @@ async fn create(
             Ok(()) => start(&state, operator.name(), request).await,
             Err(refused) => Err(refused),
         };
-        let outcome = result
-            .as_ref()
-            .map(|s| format!("session {} started", s.id))
-            .map_err(|e| ApiError::Conflict(e.to_string()));
         audit(
             &state,
             operator.name(),
             "calibration start",
             arguments,
-            &outcome,
+            &result,
+            |s| format!("session {} started", s.id),
         )
         .await?;
         match result {
@@ -195,17 +215,7 @@ async fn action(
         Ok(ApiJson(a)) => format!("calibration {}", a.name()),
         Err(_) => "calibration action".to_string(),
     };
-    if let Some(error) = refused(&user, &body) {
-        let result: Result<String, ApiError> = Err(error);
-        audit(&state, &user.name, &command, arguments, &result).await?;
-        return Err(result
-            .err()
-            .unwrap_or_else(|| ApiError::BadRequest("refused".into())));
-    }
-    let Ok(ApiJson(request)) = body else {
-        return Err(ApiError::BadRequest("invalid request body".into()));
-    };
-    let operator = Operator(user);
+    let (operator, request) = admit(&state, user, &command, &arguments, body).await?;
     let task_state = state.clone();
     let task = tokio::spawn(async move {
         let state = task_state;
@@ -222,14 +232,18 @@ async fn action(
             }),
             (Ok(()), Some(session)) => act(session, operator.name(), request).await,
         };
-        let outcome = result
-            .as_ref()
-            .map(|a| match a {
+        audit(
+            &state,
+            operator.name(),
+            &command,
+            arguments,
+            &result,
+            |a| match a {
                 Accepted::Done => "ok".to_string(),
                 Accepted::Running => "accepted: running".to_string(),
-            })
-            .map_err(|e| ApiError::Conflict(e.to_string()));
-        audit(&state, operator.name(), &command, arguments, &outcome).await?;
+            },
+        )
+        .await?;
         let accepted = result?;
         let view = match &session {
             Some(session) => session.view().await,

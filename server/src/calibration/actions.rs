@@ -388,10 +388,7 @@ pub async fn spawn(session: &Arc<ActiveSession>, user: &str, long: Long) -> Resu
             &user,
             &format!("calibration {} finished", long.name()),
             serde_json::json!({}),
-            &result
-                .as_ref()
-                .map(|_| ())
-                .map_err(|e| ApiError::Conflict(e.to_string())),
+            result.as_ref().map(|_| ()).map_err(ToString::to_string),
         )
         .await;
         // The error is in place before the session stops looking busy: whoever sees it idle

@@ -60,6 +60,12 @@ impl Window {
         axis_windows(&self.samples).map_err(|e| ApiError::Conflict(e.to_string()))
     }
 
+    /// The mean reading of axis index `i` over the window.
+    fn mean(&self, i: usize) -> f64 {
+        let n = self.samples.len().max(1) as f64;
+        self.samples.iter().map(|(_, r)| r[i]).sum::<f64>() / n
+    }
+
     fn time(&self) -> DateTime<Utc> {
         match (self.samples.first(), self.samples.last()) {
             (Some((first, _)), Some((last, _))) => midpoint(*first, *last),
@@ -242,26 +248,41 @@ async fn null_position(
     user: &str,
     t: &Tolerances,
 ) -> Result<(), ApiError> {
+    record_window(session, user, t, "reading window", |time, dac, readings| {
+        Event::RecordPosition {
+            time,
+            dac,
+            readings,
+        }
+    })
+    .await
+}
+
+/// A settled reading window of the three axes, applied as the event `event` makes of it
+/// (dated at the window's middle); the session then expects the window's DAC codes.
+async fn record_window(
+    session: &Arc<ActiveSession>,
+    user: &str,
+    t: &Tolerances,
+    phase: &str,
+    event: impl FnOnce(DateTime<Utc>, [i32; 3], [WindowStats; 3]) -> Event,
+) -> Result<(), ApiError> {
     let mut tap = instrument(session)?;
     let progress = Progress::new(t.settling_s + t.reading_window_s);
     let window = read_window(
         session,
         &mut tap,
         &progress,
-        "reading window",
+        phase,
         t.settling_s,
         t.reading_window_s,
     )
     .await?;
-    let readings = window.stats()?;
-    let event = Event::RecordPosition {
-        time: window.time(),
-        dac: window.dac.map(i32::from),
-        readings,
-    };
+    let time = window.time();
     let dac = window.dac;
+    let event = event(time, dac.map(i32::from), window.stats()?);
     session
-        .apply(user, window.time(), event, None, |record| {
+        .apply(user, time, event, None, |record| {
             record.expected_dac = Some(dac)
         })
         .await
@@ -309,30 +330,14 @@ async fn k2_baseline(
     user: &str,
     t: &Tolerances,
 ) -> Result<(), ApiError> {
-    let mut tap = instrument(session)?;
-    let progress = Progress::new(t.settling_s + t.reading_window_s);
-    let window = read_window(
-        session,
-        &mut tap,
-        &progress,
-        "DAC0 window",
-        t.settling_s,
-        t.reading_window_s,
-    )
-    .await?;
-    let event = Event::K2Baseline {
-        time: window.time(),
-        dac: window.dac.map(i32::from),
-        readings: window.stats()?,
-    };
-    let dac = window.dac;
-    session
-        .apply(user, window.time(), event, None, |record| {
-            record.expected_dac = Some(dac)
-        })
-        .await
-        .map_err(refusal)?;
-    Ok(())
+    record_window(session, user, t, "DAC0 window", |time, dac, readings| {
+        Event::K2Baseline {
+            time,
+            dac,
+            readings,
+        }
+    })
+    .await
 }
 
 /// One K measurement of `axis`: DAC0 → DAC+ → DAC0 → DAC− → DAC0, a settled window at each,
@@ -439,8 +444,7 @@ pub async fn null(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiErr
     let progress = Progress::new(t.settling_s + 1.0);
     let window = read_window(session, &mut tap, &progress, "null", t.settling_s, 1.0).await?;
     let i = axis.index();
-    let n = window.samples.len().max(1) as f64;
-    let reading = window.samples.iter().map(|(_, r)| r[i]).sum::<f64>() / n;
+    let reading = window.mean(i);
     let from = i32::from(window.dac[i]);
     // Within 10 nT of the range's edge the reading is clipped and says nothing of the field.
     let code = if reading.abs() >= t.measuring_range_nt - 10.0 {
@@ -531,12 +535,9 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
         1.0,
     )
     .await?;
-    let mean = |w: &Window, i: usize| {
-        w.samples.iter().map(|(_, r)| r[i]).sum::<f64>() / w.samples.len().max(1) as f64
-    };
     let mut target = [None; 3];
     for axis in Axis::ALL {
-        let reading = mean(&window, axis.index());
+        let reading = window.mean(axis.index());
         if reading.abs() > t.part2_reading_max_nt {
             let step = one_step_null(
                 i32::from(window.dac[axis.index()]),
@@ -588,7 +589,7 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
     let observation = taratura_shared::procedure::Observation {
         time: window.time(),
         dac: window.dac.map(i32::from),
-        reading_nt: [0, 1, 2].map(|i| mean(&window, i)),
+        reading_nt: [0, 1, 2].map(|i| window.mean(i)),
     };
     let time = observation.time;
     session

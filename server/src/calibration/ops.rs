@@ -18,7 +18,7 @@ pub async fn audit(
     user: &str,
     command: &str,
     arguments: serde_json::Value,
-    outcome: &Result<(), ApiError>,
+    outcome: Result<(), String>,
 ) {
     let mut arguments = arguments;
     if let Some(map) = arguments.as_object_mut() {
@@ -29,11 +29,8 @@ pub async fn audit(
         user: user.to_string(),
         command: command.to_string(),
         arguments,
-        outcome: match outcome {
-            Ok(()) => "ok".to_string(),
-            Err(e) => e.to_string(),
-        },
         ok: outcome.is_ok(),
+        outcome: outcome.err().unwrap_or_else(|| "ok".to_string()),
     };
     if let Err(error) = session.state.storage.append_audit(entry).await {
         tracing::error!(%error, session = session.id, "cannot audit a calibration command");
@@ -59,7 +56,14 @@ pub async fn execute(
         DriverCommand::Stop => "stop_acquisition",
         _ => command.name(),
     };
-    audit(session, user, name, arguments, &result).await;
+    audit(
+        session,
+        user,
+        name,
+        arguments,
+        result.as_ref().map(|_| ()).map_err(ToString::to_string),
+    )
+    .await;
     result
 }
 

@@ -112,22 +112,24 @@ pub async fn write(
     let result =
         commands::coefficients::write(&session.state, instrument, user, &next, false).await;
     let arguments = json!({"step": step, "coefficients": next});
-    let outcome = result.as_ref().map(|_| ()).map_err(|e| match e {
-        CommandError::Refused(m) => ApiError::Conflict(m.clone()),
-        CommandError::NotConnected(m) => ApiError::Unavailable(m.clone()),
-        CommandError::Instrument(m) => ApiError::Instrument(m.clone()),
-        CommandError::Internal(e) => ApiError::Internal(anyhow::anyhow!("{e}")),
-    });
-    audit(session, user, "write_coefficients", arguments, &outcome).await;
-    outcome?;
+    audit(
+        session,
+        user,
+        "write_coefficients",
+        arguments,
+        result.as_ref().map(|_| ()).map_err(ToString::to_string),
+    )
+    .await;
     let read_back = match result {
         Ok(CommandOutcome::CoefficientsWritten { read_back, .. }) => read_back,
+        // In a session a refused write conflicts with the step's state (409).
+        Err(CommandError::Refused(message)) => return Err(ApiError::Conflict(message)),
+        Err(other) => return Err(other.into()),
         Ok(other) => {
             return Err(ApiError::Instrument(format!(
                 "the write answered {other:?} instead of the read-back"
             )));
         }
-        Err(error) => return Err(error.into()),
     };
     let time = instrument_now(session);
     let event = match step {
