@@ -138,3 +138,44 @@ async fn kill_9_in_the_middle_of_a_k2_measurement_resumes_and_completes() {
     )
     .await;
 }
+
+/// A session resumed on an instrument whose acquisition was stopped says so and starts it.
+#[tokio::test]
+async fn a_resumed_session_starts_acquisition_it_finds_stopped() {
+    let mut server = TaraturaServer::simulated(RATE, &[]).await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let (op, _) = Operator::start(
+        &admin,
+        json!({"check_field_before_start": false, "comparison": false}),
+    )
+    .await;
+    let id = op.id;
+    op.idle().await;
+    admin.command(json!({"command": "stop_acquisition"})).await;
+    admin
+        .wait_status(Duration::from_secs(20), "acquisition stopped", |s| {
+            s["recording"] == false
+        })
+        .await;
+    drop(op);
+    server.kill9().await;
+
+    let server = server.restart().await;
+    let admin = server.admin().await;
+    let op = Operator::resume(&admin, id);
+    let view = op.idle().await;
+    assert!(view["last_error"].is_null(), "{}", view["last_error"]);
+    let notes: Vec<String> = entries(&view)
+        .iter()
+        .filter_map(|e| e["note"].as_str().map(str::to_string))
+        .collect();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("acquisition was stopped when the session resumed: started again")),
+        "{notes:#?}"
+    );
+    ready(&admin).await;
+    assert_eq!(step_tag(&view), "align", "{}", view["step"]);
+}

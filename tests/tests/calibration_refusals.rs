@@ -306,3 +306,59 @@ async fn the_live_stream_carries_every_change_of_the_session() {
         Some(last.events.len())
     );
 }
+
+/// A write refuses when the instrument's coefficients changed since the session read them,
+/// and goes on with `confirm_changed`, writing only what the procedure computed over the
+/// instrument's current set.
+#[tokio::test]
+async fn a_write_over_coefficients_changed_behind_the_session_needs_confirmation() {
+    let server = TaraturaServer::simulated(RATE, &[]).await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let (mut op, _) = Operator::start(
+        &admin,
+        json!({"check_field_before_start": false, "comparison": false, "k1_axes": ["z"]}),
+    )
+    .await;
+    let view = op.run_until(|v| step_tag(v) == "write_k1").await;
+    let computed = view["results"]["k1"]["z"]["k1"]
+        .as_f64()
+        .expect("K1z computed");
+
+    // Someone changes K2x on the instrument behind the session's back.
+    let held = admin.command(json!({"command": "read_coefficients"})).await["coefficients"].clone();
+    let mut changed = held.clone();
+    let k2x = held["K2x"].as_f64().expect("K2x") * 1.0002;
+    changed["K2x"] = json!(k2x);
+    admin
+        .command(json!({"command": "write_coefficients", "coefficients": changed}))
+        .await;
+
+    let before = fingerprint(&op.view().await);
+    let (code, answer) = op.send(json!({"action": "write"})).await;
+    assert_eq!(code, 409, "{answer}");
+    let message = answer["error"].as_str().unwrap_or_default();
+    assert!(
+        message.contains("changed since the session read them") && message.contains("K2x"),
+        "{message}"
+    );
+    assert!(message.contains("confirm_changed"), "{message}");
+    assert_eq!(fingerprint(&op.view().await), before, "nothing changed");
+
+    let view = op
+        .must(json!({"action": "write", "confirm_changed": true}))
+        .await;
+    assert_ne!(step_tag(&view), "write_k1", "the write was applied");
+    let (_, state) = admin.get("/api/simulator/state").await;
+    let stored = &state["stored_coefficients"];
+    assert_eq!(
+        stored["K2x"].as_f64().map(|v| v as f32),
+        Some(k2x as f32),
+        "K2x kept"
+    );
+    assert_eq!(
+        stored["K1z"].as_f64().map(|v| v as f32),
+        Some(computed as f32),
+        "K1z as the procedure computed it"
+    );
+}
