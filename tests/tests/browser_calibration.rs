@@ -16,6 +16,7 @@ use serde_json::Value;
 use taratura_tests::artifacts_dir;
 use taratura_tests::browser::Browser;
 use taratura_tests::client::ApiClient;
+use taratura_tests::pages::log_in;
 use taratura_tests::server::TaraturaServer;
 
 mod calibration_support;
@@ -138,34 +139,6 @@ async fn shot(c: &Client, name: &str) {
     if let Ok(png) = c.screenshot().await {
         let _ = std::fs::write(artifacts_dir(ARTIFACTS).join(format!("{name}.png")), png);
     }
-}
-
-async fn login(c: &Client, url: &str, name: &str, password: &str) -> anyhow::Result<()> {
-    c.goto(url).await?;
-    let form = c
-        .wait()
-        .at_most(PAGE)
-        .for_element(Locator::Css("form#login"))
-        .await
-        .context("no login form")?;
-    form.find(Locator::Css("input[name='name']"))
-        .await?
-        .send_keys(name)
-        .await?;
-    form.find(Locator::Css("input[name='password']"))
-        .await?
-        .send_keys(password)
-        .await?;
-    form.find(Locator::Css("button[type='submit']"))
-        .await?
-        .click()
-        .await?;
-    c.wait()
-        .at_most(PAGE)
-        .for_element(Locator::Id("current-user"))
-        .await
-        .with_context(|| format!("{name} not logged in"))?;
-    Ok(())
 }
 
 async fn click(c: &Client, css: &str) -> anyhow::Result<()> {
@@ -513,8 +486,8 @@ async fn a_whole_calibration_through_the_browser_with_an_observer_following() {
     let admin_password = server.admin_password.clone();
     operator
         .check(|c| async move {
-            login(&obs, &url, "olga", "olga-password").await?;
-            login(&c, &url, "admin", &admin_password).await?;
+            log_in(&obs, &url, "olga", "olga-password").await?;
+            log_in(&c, &url, "admin", &admin_password).await?;
             let outcome = calibrate(&c, &obs, &api).await;
             if outcome.is_err() {
                 shot(&obs, "observer-failure").await;

@@ -6,6 +6,7 @@ use leptos::task::spawn_local;
 use taratura_shared::api::{LoginRequest, UserInfo};
 
 use crate::api::{get_json, post_json};
+use crate::i18n::t;
 
 /// Shown in the top bar. No props.
 #[component]
@@ -42,17 +43,17 @@ pub fn UserBar() -> impl IntoView {
                 {move || Suspend::new(async move {
                     match me.await {
                         Ok(user) => view! {
-                            <span id="current-user">{user.name.clone()} " · " {user.role.as_str()}</span>
-                            <button on:click=logout>"Log out"</button>
+                            <span id="current-user">{user.name.clone()} " · " {move || t(&format!("common.role.{}", user.role.as_str()))}</span>
+                            <button on:click=logout>{move || t("common.logout")}</button>
                         }
                         .into_any(),
                         Err(_) => view! {
                             <form id="login" on:submit=login>
-                                <input name="name" placeholder="user" autocomplete="username"
+                                <input name="name" placeholder=move || t("common.user") autocomplete="username"
                                     bind:value=name />
-                                <input name="password" type="password" placeholder="password"
+                                <input name="password" type="password" placeholder=move || t("common.password")
                                     autocomplete="current-password" bind:value=password />
-                                <button type="submit">"Log in"</button>
+                                <button type="submit">{move || t("common.login")}</button>
                                 {move || error.get().map(|e| view! { <span class="bad" id="login-error">{e}</span> })}
                             </form>
                         }
