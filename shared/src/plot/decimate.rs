@@ -29,8 +29,10 @@ pub fn min_max_columns<const N: usize>(
     if width == 0 || to_ms <= from_ms {
         return columns;
     }
-    // i128: a span of years in ms times thousands of columns must not overflow.
-    let span = i128::from(to_ms - from_ms);
+    // A float multiply per item, not an integer division: this loop runs over every sample
+    // of the span at each redraw (118 000 items for 24 h), and 64/128-bit division is slow
+    // in WebAssembly. Where exactly a column boundary falls is invisible.
+    let scale = width as f64 / (to_ms - from_ms) as f64;
     let last = width - 1;
     for (t, lo, hi) in items {
         if t < from_ms || t > to_ms {
@@ -39,8 +41,7 @@ pub fn min_max_columns<const N: usize>(
         if lo.iter().chain(hi.iter()).any(|v| !v.is_finite()) {
             continue;
         }
-        let offset = i128::from(t - from_ms) * width as i128 / span;
-        let index = usize::try_from(offset).map_or(last, |i| i.min(last));
+        let index = (((t - from_ms) as f64 * scale) as usize).min(last);
         match &mut columns[index] {
             Some(envelopes) => {
                 for (envelope, (l, h)) in envelopes.iter_mut().zip(lo.into_iter().zip(hi)) {

@@ -36,6 +36,8 @@ struct Second {
 pub struct SampleHistory {
     full: VecDeque<Sample>,
     seconds: VecDeque<Second>,
+    /// Counts the times the history started again, so that cached columns know they are stale.
+    generation: u64,
 }
 
 impl SampleHistory {
@@ -102,6 +104,12 @@ impl SampleHistory {
     pub fn clear(&mut self) {
         self.full.clear();
         self.seconds.clear();
+        self.generation += 1;
+    }
+
+    /// Changes whenever the history starts again (see [`Self::clear`]).
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// Time of the newest sample, ms since the epoch.

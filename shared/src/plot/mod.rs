@@ -13,11 +13,14 @@
 //! - **Decimation**: every pixel column gets the minimum and maximum of all the samples (or
 //!   per-second extremes) that fall in it. Drawing the column's vertical stroke from minimum
 //!   to maximum keeps every spike and the full noise band, which plain subsampling would hide
-//!   or alias; the work per redraw is one pass over the span, then a few thousand line
-//!   segments, whatever the span.
+//!   or alias. Columns are aligned to absolute time and cached ([`ColumnCache`]), so a redraw
+//!   decimates only what arrived since the last one, then draws a few thousand line segments,
+//!   whatever the span.
 
+mod cache;
 mod decimate;
 mod history;
 
+pub use cache::{ColumnCache, Decimated};
 pub use decimate::{Envelope, min_max_columns};
 pub use history::{FULL_RATE_SPAN_MS, HISTORY_SPAN_MS, ReferenceHistory, SampleHistory};

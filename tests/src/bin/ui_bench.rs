@@ -5,7 +5,8 @@
 //!   the Performance API: first contentful paint, the app's `taratura-mounted` mark, and the
 //!   bytes the browser fetched for the wasm;
 //! - redraw time of the three component plots holding 1 h and 24 h of 10 Hz data, measured
-//!   in the browser by the page's own `?bench` hook (`frontend/src/pages/live/bench.rs`).
+//!   in the browser by the page's own `?bench` hook (`frontend/src/pages/live/bench.rs`): while
+//!   data arrive (the steady case, one frame added per redraw) and cold (after a span change).
 //!
 //! Run: `cargo run --release -p taratura-tests --bin ui_bench` (uses `$TARATURA_BIN` or
 //! `target/release/taratura`; build the bundle first, `make build`).
@@ -127,7 +128,8 @@ async fn redraws(server: &TaraturaServer) -> anyhow::Result<()> {
         .await?;
     for hours in [1, 24] {
         let result = bench(&c, hours).await?;
-        let mut redraw = numbers(&result["redraw_ms"]);
+        let mut steady = numbers(&result["steady_redraw_ms"]);
+        let mut cold = numbers(&result["cold_redraw_ms"]);
         let mut decimate = numbers(&result["decimate_ms"]);
         println!(
             "  {hours:>2} h of 10 Hz ({} samples pushed; held {} at full rate + {} folded seconds; \
@@ -140,11 +142,15 @@ async fn redraws(server: &TaraturaServer) -> anyhow::Result<()> {
             result["canvas_px"],
         );
         println!(
-            "     redraw (decimate + draw 3 plots): {}",
-            summary(&mut redraw)
+            "     redraw while data arrive (one new frame, cached columns; decimate + draw 3 plots): {}",
+            summary(&mut steady)
         );
         println!(
-            "     of which one decimation of the span: {}",
+            "     cold redraw (after a span change: every column decimated, then drawn): {}",
+            summary(&mut cold)
+        );
+        println!(
+            "     of which the full decimation of the span: {}",
             summary(&mut decimate)
         );
     }

@@ -6,7 +6,7 @@
 
 use js_sys::Date;
 use serde_json::json;
-use taratura_shared::plot::{SampleHistory, min_max_columns};
+use taratura_shared::plot::{ColumnCache, SampleHistory};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::Closure;
 use web_sys::HtmlCanvasElement;
@@ -61,23 +61,51 @@ fn run(hours: f64, repeats: usize) -> Result<String, String> {
     let fill_ms = performance.now() - started;
     let (full, seconds) = history.counts();
 
-    let mut redraw_ms = Vec::with_capacity(repeats);
-    let mut decimate_ms = Vec::with_capacity(repeats);
     let ratio = fit_canvas(&canvases[0]).ok_or("the plots are not displayed")?;
     let width = plot_columns(canvases[0].width(), ratio);
-    let to = history.newest_ms().ok_or("no data")?;
-    let from = to - span.millis();
-    for _ in 0..repeats {
+    // Cold: the first redraw after opening the page or changing the span (every column is
+    // decimated). Steady: the redraws while data arrive (the cache holds the complete columns;
+    // each round adds one frame of 10 samples, as the stream does).
+    let mut history = history;
+    let mut cold_ms = Vec::with_capacity(repeats);
+    let mut decimate_ms = Vec::with_capacity(repeats);
+    let mut steady_ms = Vec::with_capacity(repeats);
+    let mut cache = ColumnCache::new();
+    for round in 0..repeats {
         let t0 = performance.now();
-        let columns = min_max_columns(history.items_since(from, false), from, to, width);
-        let t1 = performance.now();
-        draw_axes(&history, span, Quantity::Variation, &canvases, "UT", "nT")?;
-        let t2 = performance.now();
-        decimate_ms.push(t1 - t0);
-        redraw_ms.push(t2 - t1);
-        if columns.is_empty() {
+        let mut fresh = ColumnCache::new();
+        if fresh
+            .columns(&history, span.millis(), width, false)
+            .is_none()
+        {
             return Err("no columns".into());
         }
+        let t1 = performance.now();
+        draw_axes(
+            &history,
+            &mut ColumnCache::new(),
+            span,
+            Quantity::Variation,
+            &canvases,
+            "UT",
+            "nT",
+        )?;
+        let t2 = performance.now();
+        add_frame(&mut history, round);
+        let t3 = performance.now();
+        draw_axes(
+            &history,
+            &mut cache,
+            span,
+            Quantity::Variation,
+            &canvases,
+            "UT",
+            "nT",
+        )?;
+        let t4 = performance.now();
+        decimate_ms.push(t1 - t0);
+        cold_ms.push(t2 - t1);
+        steady_ms.push(t4 - t3);
     }
     Ok(json!({
         "hours": hours,
@@ -89,7 +117,8 @@ fn run(hours: f64, repeats: usize) -> Result<String, String> {
         "columns": width,
         "canvas_px": [canvases[0].width(), canvases[0].height()],
         "decimate_ms": decimate_ms,
-        "redraw_ms": redraw_ms,
+        "cold_redraw_ms": cold_ms,
+        "steady_redraw_ms": steady_ms,
     })
     .to_string())
 }
@@ -105,6 +134,19 @@ fn component_canvases() -> Result<[HtmlCanvasElement; 3], String> {
             .ok_or_else(|| format!("the plot #{id} is missing"))
     };
     Ok([get("plot-x")?, get("plot-y")?, get("plot-z")?])
+}
+
+/// One more frame (10 samples, 100 ms apart) after the newest sample.
+fn add_frame(history: &mut SampleHistory, round: usize) {
+    let newest = history.newest_ms().unwrap_or_else(|| Date::now() as i64);
+    for i in 1..=10 {
+        let v = ((round * 10 + i) as f64 * 0.37).sin() * 0.05;
+        history.push(
+            newest + i as i64 * 100,
+            [v, -v, 0.5 * v],
+            [22_000.0 + v, 1_500.0 - v, 41_000.0 + v],
+        );
+    }
 }
 
 /// `hours` of 10 Hz data ending now: a slow daily variation, a faster wave and noise from a

@@ -6,7 +6,7 @@ use leptos::html::Canvas;
 use leptos::prelude::*;
 use plotters::style::RGBColor;
 use taratura_shared::Axis;
-use taratura_shared::plot::{Envelope, SampleHistory, min_max_columns};
+use taratura_shared::plot::{ColumnCache, Envelope, SampleHistory};
 use web_sys::HtmlCanvasElement;
 
 use super::draw::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
@@ -29,6 +29,8 @@ pub fn FieldPlots(span: RwSignal<Span>, quantity: RwSignal<Quantity>) -> impl In
     let feed = LiveFeed::use_context();
     let canvases = Axis::ALL.map(|_| NodeRef::<Canvas>::new());
     let pending = StoredValue::new(false);
+    // Complete columns of the last redraw: only new data are decimated on the next.
+    let cache = StoredValue::new(ColumnCache::new());
     let redraw = move || {
         pending.set_value(false);
         let Some(elements) = collect(&canvases) else {
@@ -36,14 +38,19 @@ pub fn FieldPlots(span: RwSignal<Span>, quantity: RwSignal<Quantity>) -> impl In
         };
         let (ut, nt) = (t("common.ut"), t("live.unit.nt"));
         let result = feed.history.with_value(|history| {
-            draw_axes(
-                history,
-                span.get_untracked(),
-                quantity.get_untracked(),
-                &elements,
-                &ut,
-                &nt,
-            )
+            cache
+                .try_update_value(|cache| {
+                    draw_axes(
+                        history,
+                        cache,
+                        span.get_untracked(),
+                        quantity.get_untracked(),
+                        &elements,
+                        &ut,
+                        &nt,
+                    )
+                })
+                .unwrap_or(Ok(()))
         });
         if let Err(e) = result {
             leptos::logging::warn!("the component plots failed: {e}");
@@ -89,10 +96,11 @@ fn collect(nodes: &[NodeRef<Canvas>; 3]) -> Option<[HtmlCanvasElement; 3]> {
     Some([x.get_untracked()?, y.get_untracked()?, z.get_untracked()?])
 }
 
-/// Decimates the span once for all three axes, then draws each canvas: what a redraw costs,
-/// measured by the bench hook.
+/// Decimates the span once for all three axes (only what is new since the last call, thanks
+/// to `cache`), then draws each canvas: what a redraw costs, measured by the bench hook.
 pub fn draw_axes(
     history: &SampleHistory,
+    cache: &mut ColumnCache,
     span: Span,
     quantity: Quantity,
     canvases: &[HtmlCanvasElement; 3],
@@ -103,17 +111,15 @@ pub fn draw_axes(
     let Some(ratio) = ratios.iter().flatten().next().copied() else {
         return Ok(());
     };
-    let to = history
-        .newest_ms()
-        .unwrap_or_else(|| js_sys::Date::now() as i64);
-    let from = to - span.millis();
     let width = plot_columns(canvases[0].width(), ratio);
-    let columns = min_max_columns(
-        history.items_since(from, quantity.is_field()),
-        from,
-        to,
-        width,
-    );
+    let (from, to, columns) =
+        match cache.columns(history, span.millis(), width, quantity.is_field()) {
+            Some(d) => (d.from_ms, d.to_ms, d.columns),
+            None => {
+                let to = js_sys::Date::now() as i64;
+                (to - span.millis(), to, Vec::new())
+            }
+        };
     for ((axis, canvas), ratio) in Axis::ALL.into_iter().zip(canvases).zip(ratios) {
         let Some(ratio) = ratio else { continue };
         let one: Vec<Option<Envelope>> = columns
