@@ -40,7 +40,9 @@ pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(
         return Err(message);
     }
     if response.status() == 204 {
-        return serde_json::from_value(serde_json::Value::Null).map_err(|e| e.to_string());
+        // `null` decoded by the same string deserializer as every answer: a second one
+        // (`from_value`) would instantiate every answer type's decoder again in the .wasm.
+        return serde_json::from_str("null").map_err(|e| e.to_string());
     }
     response
         .json::<T>()
