@@ -100,11 +100,27 @@ async fn crash_and_resume(
             .any(|n| n.contains("starts again from its beginning")),
         "{notes:#?}"
     );
-    assert!(resumed["last_error"].is_null(), "{}", resumed["last_error"]);
-    assert_ne!(
-        resumed["step"]["id"], step,
-        "the restarted measurement completed its step"
-    );
+    // The restarted measurement either completes its step, or — when the field drifted past
+    // the null's ±1 nT while the server was down (the site's diurnal variation goes on during
+    // a slow restart) — is refused by its precondition before it records anything, as it
+    // would be for a person; then the operator nulls again, below. Any other error fails.
+    if resumed["last_error"].is_null() {
+        assert_ne!(
+            resumed["step"]["id"], step,
+            "the restarted measurement completed its step"
+        );
+    } else {
+        let error = resumed["last_error"].to_string();
+        assert!(
+            error.contains("precondition failed") && error.contains("within ±1 nT"),
+            "the restarted measurement failed otherwise than by a drifted null: {error}"
+        );
+        assert_eq!(
+            resumed["step"]["id"], step,
+            "a refused measurement stays at its step"
+        );
+        eprintln!("{what}: the field drifted off the null during the restart: {error}");
+    }
 
     // Control is not kept across a restart: the operator takes it again and goes on.
     let (code, _) = admin.post("/api/control/take", json!({})).await;
