@@ -49,3 +49,25 @@ pub async fn post_json<B: serde::Serialize, T: DeserializeOwned>(
         .await
         .map_err(|e| format!("{path}: unexpected answer: {e}"))
 }
+
+/// GETs `path` as text (a converted IAGA-2002 day); an error answer's `error` text becomes the
+/// message.
+pub async fn get_text(path: &str) -> Result<String, String> {
+    let response = gloo_net::http::Request::get(path)
+        .send()
+        .await
+        .map_err(|e| format!("cannot reach the server: {e}"))?;
+    let status = response.status();
+    let text = response
+        .text()
+        .await
+        .map_err(|e| format!("{path}: unreadable answer: {e}"))?;
+    if !(200..300).contains(&status) {
+        let message = serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|v| v["error"].as_str().map(str::to_string))
+            .unwrap_or_else(|| format!("{path}: HTTP {status}"));
+        return Err(message);
+    }
+    Ok(text)
+}

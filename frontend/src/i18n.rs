@@ -51,6 +51,7 @@ const LANGUAGES: &[(Lang, &[(&str, &str)])] = &[
             ("calibrate", include_str!("../i18n/en/calibrate.json")),
             ("live", include_str!("../i18n/en/live.json")),
             ("coefficients", include_str!("../i18n/en/coefficients.json")),
+            ("compare", include_str!("../i18n/en/compare.json")),
         ],
     ),
     (
@@ -60,6 +61,7 @@ const LANGUAGES: &[(Lang, &[(&str, &str)])] = &[
             ("calibrate", include_str!("../i18n/it/calibrate.json")),
             ("live", include_str!("../i18n/it/live.json")),
             ("coefficients", include_str!("../i18n/it/coefficients.json")),
+            ("compare", include_str!("../i18n/it/compare.json")),
         ],
     ),
 ];

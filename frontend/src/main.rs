@@ -2,6 +2,7 @@
 
 mod api;
 mod app;
+mod chart;
 mod components;
 mod i18n;
 mod live;

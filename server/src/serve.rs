@@ -72,6 +72,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("cannot record into {}", dir.display()))?;
             let (_task, health) = spawn_recorder(instrument.frames(), recorder);
             state.recording = Some(health);
+            state.recordings_dir = Some(dir.clone());
             tracing::info!(dir = %dir.display(), "recording the raw stream as LemiBin");
         }
         tokio::spawn(read_coefficients_when_streaming(instrument.clone()));

@@ -40,6 +40,8 @@ pub struct AppState {
     pub login_throttle: LoginThrottle,
     /// The LemiBin recorder's health, when the raw stream is recorded.
     pub recording: Option<tokio::sync::watch::Receiver<taratura_shared::api::RecordingStatus>>,
+    /// Where the LemiBin day files are written, when the raw stream is recorded.
+    pub recordings_dir: Option<PathBuf>,
     /// The calibration sessions running on this server.
     pub calibrations: crate::calibration::Calibrations,
 }
@@ -63,6 +65,7 @@ impl AppState {
             tolerances: Tolerances::default(),
             login_throttle: LoginThrottle::default(),
             recording: None,
+            recordings_dir: None,
             calibrations: Default::default(),
         }
     }

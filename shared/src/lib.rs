@@ -9,6 +9,7 @@ pub mod axis;
 pub mod coefficients;
 pub mod comparison;
 pub mod convert;
+pub mod convert_lemibin;
 pub mod filter;
 pub mod iaga;
 pub mod math;

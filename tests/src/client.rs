@@ -54,6 +54,18 @@ impl ApiClient {
         (status, response.json().await.unwrap_or(Value::Null))
     }
 
+    /// GET of a text answer (a converted IAGA-2002 day).
+    pub async fn get_text(&self, path: &str) -> (u16, String) {
+        let response = self
+            .http
+            .get(format!("{}{path}", self.base_url))
+            .send()
+            .await
+            .expect("GET");
+        let status = response.status().as_u16();
+        (status, response.text().await.unwrap_or_default())
+    }
+
     pub async fn post(&self, path: &str, body: Value) -> (u16, Value) {
         let response = self
             .http

@@ -2,24 +2,20 @@
 
 mod calibrate;
 mod coefficients;
+mod compare;
 mod live;
 
 use leptos::prelude::*;
 
 pub use calibrate::Calibrate;
 pub use coefficients::Coefficients;
+pub use compare::Compare;
 pub use live::Live;
 
 /// Coefficient history across instruments and observatories.
 #[component]
 pub fn History() -> impl IntoView {
     view! { <Placeholder what="Coefficient history" /> }
-}
-
-/// Part 3: comparison against a reference vector magnetometer.
-#[component]
-pub fn Compare() -> impl IntoView {
-    view! { <Placeholder what="Comparison with a reference magnetometer" /> }
 }
 
 #[component]

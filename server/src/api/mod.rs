@@ -14,6 +14,7 @@ pub mod json;
 pub mod users;
 
 pub mod instrument;
+pub mod recordings;
 pub mod reference;
 #[cfg(test)]
 pub(crate) mod test_support;
@@ -28,5 +29,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(reference::router())
         .merge(instrument::router())
         .merge(calibrations::router())
+        .merge(recordings::router())
         .fallback(crate::error::api_not_found)
 }

@@ -5,11 +5,10 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use chrono::TimeDelta;
 use clap::{Args, ValueEnum};
-use taratura_shared::convert::{Cadence, FieldSample, Provenance, to_iaga};
+use taratura_shared::convert::Cadence;
+use taratura_shared::convert_lemibin::{Site, lemibin_to_iaga};
 use taratura_shared::iaga::write_iaga;
-use taratura_shared::protocol::LemiBinReader;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Target {
@@ -85,29 +84,7 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<()> {
 /// The IAGA-2002 text for the bytes of a LemiBin file.
 pub fn convert(bytes: &[u8], args: &ConvertArgs) -> anyhow::Result<String> {
     let Target::Iaga2002 = args.to;
-    if !args.time_shift.is_finite() || args.time_shift.abs() > 3600.0 {
-        anyhow::bail!(
-            "--time-shift {} must be a number of seconds within ±3600",
-            args.time_shift
-        );
-    }
-    let shift = TimeDelta::nanoseconds((args.time_shift * 1e9).round() as i64);
-    let reader = LemiBinReader::new(bytes)?;
-    let sensor_id = reader.header().sensor_id.clone();
-    let mut samples = Vec::new();
-    let mut stations = std::collections::BTreeSet::new();
-    for record in reader {
-        let frame = record?.frame;
-        stations.insert(frame.station);
-        let readings = frame
-            .samples(shift)
-            .with_context(|| format!("frame of {}", frame.time_mark))?;
-        samples.extend(readings.iter().map(|sample| FieldSample {
-            time: sample.time,
-            field_nt: sample.field_nt,
-        }));
-    }
-    let provenance = Provenance {
+    let site = Site {
         station_code: args.station.clone(),
         station_name: args
             .station_name
@@ -117,16 +94,11 @@ pub fn convert(bytes: &[u8], args: &ConvertArgs) -> anyhow::Result<String> {
         latitude: args.latitude,
         longitude: args.longitude,
         elevation_m: args.elevation,
-        sensor_id,
-        instrument_station: match stations.len() {
-            1 => stations.first().copied(),
-            _ => None,
-        },
     };
     let cadence = match args.cadence {
         CadenceArg::OneSecond => Cadence::Second,
         CadenceArg::OneMinute => Cadence::Minute,
     };
-    let converted = to_iaga(&samples, cadence, &provenance)?;
+    let converted = lemibin_to_iaga(bytes, cadence, args.time_shift, &site)?;
     Ok(write_iaga(&converted.header, &converted.records)?)
 }

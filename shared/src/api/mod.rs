@@ -22,6 +22,6 @@ pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};
 pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
 pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
-pub use recording::RecordingStatus;
+pub use recording::{RecordedDay, RecordingStatus};
 pub use session::{CalibrationSession, SessionState};
 pub use user::{LoginRequest, Role, UserInfo};

@@ -21,3 +21,16 @@ pub struct RecordingStatus {
     pub last_error: Option<String>,
     pub last_error_at: Option<DateTime<Utc>>,
 }
+
+/// One LemiBin day file the server has recorded (`GET /api/recordings`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedDay {
+    /// The file name, as `GET /api/recordings/{name}/iaga2002` takes it.
+    pub name: String,
+    /// The UT day it holds (from the name).
+    pub date: chrono::NaiveDate,
+    /// Its size; a full 10 Hz day is about 15 MB.
+    pub bytes: u64,
+    /// Whether the recorder is writing it now (today's file).
+    pub recording: bool,
+}

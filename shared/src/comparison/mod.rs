@@ -31,6 +31,6 @@ pub use component::{
 };
 pub use error::ComparisonError;
 pub use report::{
-    ComparisonReport, ElementComparison, ElementPair, SkippedElement, compare_iaga,
-    compare_iaga_with,
+    ComparisonReport, ElementComparison, ElementPair, PairedSample, SkippedElement, compare_iaga,
+    compare_iaga_with, paired_series,
 };

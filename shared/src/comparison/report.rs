@@ -162,6 +162,53 @@ pub fn compare_iaga_with(
     })
 }
 
+/// One instant both files have a value of a compared pair at: what the overlay and the
+/// difference plots draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedSample {
+    pub time: NaiveDateTime,
+    pub reference: f64,
+    pub candidate: f64,
+}
+
+/// The paired values of `pair` with their times, in time order: the same pairing as
+/// [`compare_iaga_with`] (exact time stamps, both values present, a repeated time stamp
+/// counted once), so the plots show exactly the points the statistics were computed from.
+pub fn paired_series(
+    reference: &IagaFile,
+    candidate: &IagaFile,
+    pair: &ElementPair,
+) -> Result<Vec<PairedSample>, ComparisonError> {
+    span(reference, "reference")?;
+    span(candidate, "candidate")?;
+    let column_r = column(reference, "reference", &pair.reference)?;
+    let column_c = column(candidate, "candidate", &pair.candidate)?;
+    let (mut i, mut j) = (0, 0);
+    let (r, c) = (&reference.records, &candidate.records);
+    let mut paired = Vec::with_capacity(r.len().min(c.len()));
+    // Both are strictly in time order (checked by `span`): a merge join.
+    while i < r.len() && j < c.len() {
+        match r[i].time.cmp(&c[j].time) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                if let (Some(x), Some(y)) =
+                    (r[i].values[column_r].value(), c[j].values[column_c].value())
+                {
+                    paired.push(PairedSample {
+                        time: r[i].time,
+                        reference: x,
+                        candidate: y,
+                    });
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    Ok(paired)
+}
+
 fn common_elements(
     reference: &IagaFile,
     candidate: &IagaFile,
@@ -286,6 +333,40 @@ mod tests {
 
     fn wave(m: i64) -> f64 {
         30.0 * (m as f64 / 90.0).sin()
+    }
+
+    #[test]
+    fn the_plotted_pairs_are_the_compared_ones() {
+        let reference = file(["X", "Y", "Z", "F"], 0, |m| {
+            [22_000.0 + wave(m), 150.0, 41_000.0, 99_999.0]
+        });
+        // Starts 100 minutes later, and has a gap in X at minute 200.
+        let candidate = file(["X", "Y", "Z", "F"], 100, |m| {
+            let x = if m == 200 {
+                99_999.0
+            } else {
+                22_003.0 + wave(m) * 1.0005
+            };
+            [x, 150.0, 41_000.0, 99_999.0]
+        });
+        let pair: ElementPair = "X".parse().expect("pair");
+        let paired = paired_series(&reference, &candidate, &pair).expect("paired");
+        let report =
+            compare_iaga(&reference, &candidate, std::slice::from_ref(&pair)).expect("report");
+        assert_eq!(paired.len(), report.elements[0].stats.pairs);
+        assert_eq!(paired.len(), 500 - 1);
+        assert!(paired.windows(2).all(|w| w[0].time < w[1].time));
+        let first = paired[0];
+        assert_eq!(first.time.and_utc().timestamp() % 86_400, 100 * 60);
+        assert!(
+            (first.candidate - first.reference - 3.0).abs() < 0.02,
+            "{first:?}"
+        );
+        let missing = paired_series(&reference, &candidate, &"Q".parse().expect("pair"));
+        assert!(
+            matches!(missing, Err(ComparisonError::UnknownElement { .. })),
+            "{missing:?}"
+        );
     }
 
     #[test]

@@ -11,10 +11,10 @@ use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::Closure;
 use web_sys::HtmlCanvasElement;
 
-use super::draw::{fit_canvas, plot_columns};
 use super::field_plots::draw_axes;
 use super::quantity::Quantity;
 use super::span::Span;
+use crate::chart::{fit_canvas, plot_columns};
 
 /// Defines the hook when the page's address asks for it.
 pub fn install_if_asked() {

@@ -9,9 +9,9 @@ use taratura_shared::Axis;
 use taratura_shared::plot::{ColumnCache, Envelope, SampleHistory};
 use web_sys::HtmlCanvasElement;
 
-use super::draw::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
 use super::quantity::Quantity;
 use super::span::Span;
+use crate::chart::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
 use crate::i18n::{language, t};
 use crate::live::LiveFeed;
 

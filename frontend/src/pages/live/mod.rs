@@ -3,7 +3,6 @@
 //! `components::LinkBanner`) says when either link is broken.
 
 mod bench;
-mod draw;
 mod field_plots;
 mod format;
 mod instrument_facts;

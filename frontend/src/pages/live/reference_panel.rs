@@ -8,9 +8,9 @@ use taratura_shared::api::ReferenceSource;
 use taratura_shared::plot::{Envelope, ReferenceHistory, min_max_columns};
 use web_sys::HtmlCanvasElement;
 
-use super::draw::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
 use super::format::{nt, ut_tenths};
 use super::span::Span;
+use crate::chart::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
 use crate::i18n::{language, t, tf};
 use crate::live::LiveFeed;
 

@@ -1,5 +1,5 @@
-//! Drawing one min/max-decimated trace on a canvas with plotters: the live plots and the
-//! bench hook share it, so the bench measures exactly what the page does.
+//! Drawing min/max-decimated traces on a canvas with plotters: the live plots, the Compare
+//! page and the bench hook share it, so the bench measures exactly what the pages do.
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -68,10 +68,33 @@ pub fn draw_envelopes(
     columns: &[Option<Envelope>],
     look: &ChartLook<'_>,
 ) -> Result<(), String> {
+    let trace = Trace {
+        columns,
+        colour: look.colour,
+    };
+    draw_traces(canvas, ratio, from_ms, to_ms, &[trace], look)
+}
+
+/// One series of a chart: its envelopes per pixel column and its colour.
+pub struct Trace<'a> {
+    pub columns: &'a [Option<Envelope>],
+    pub colour: RGBColor,
+}
+
+/// [`draw_envelopes`] for several series on the same axes (an overlay), drawn in order; the
+/// y range holds them all. `look.colour` is not used.
+pub fn draw_traces(
+    canvas: &HtmlCanvasElement,
+    ratio: f64,
+    from_ms: i64,
+    to_ms: i64,
+    traces: &[Trace<'_>],
+    look: &ChartLook<'_>,
+) -> Result<(), String> {
     let backend = CanvasBackend::with_canvas_object(canvas.clone()).ok_or("no 2D context")?;
     let root = backend.into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let (lo, hi) = y_range(columns, look.min_half_range);
+    let (lo, hi) = y_range(traces, look.min_half_range);
     let px = |css: f64| (css * ratio).round() as u32;
     let font = ("sans-serif", FONT * ratio);
     let most_labels = (f64::from(canvas.width()) / ratio / 110.0).clamp(2.0, 10.0) as usize;
@@ -124,8 +147,27 @@ pub fn draw_envelopes(
         .map_err(|e| e.to_string())?;
     }
 
+    for trace in traces {
+        let style = trace.colour.stroke_width(px(1.5).max(1));
+        chart
+            .draw_series(
+                trace_runs(trace.columns, from_ms, to_ms, look.max_gap_ms)
+                    .into_iter()
+                    .map(|points| PathElement::new(points, style)),
+            )
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The strokes of one trace: one per run of data without a gap longer than `max_gap_ms`.
+fn trace_runs(
+    columns: &[Option<Envelope>],
+    from_ms: i64,
+    to_ms: i64,
+    max_gap_ms: i64,
+) -> Vec<Vec<(f64, f64)>> {
     let step = (to_ms - from_ms) as f64 / columns.len().max(1) as f64;
-    let style = look.colour.stroke_width(px(1.5).max(1));
     let mut run: Vec<(f64, f64)> = Vec::with_capacity(2 * columns.len());
     let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut last_x: Option<f64> = None;
@@ -134,7 +176,7 @@ pub fn draw_envelopes(
         let x = from_ms as f64 + (i as f64 + 0.5) * step;
         // Columns are `step` wide: two data columns may hold data up to one step closer or
         // further apart than their centres; allow for it.
-        if last_x.is_some_and(|last| x - last > look.max_gap_ms as f64 + step) && !run.is_empty() {
+        if last_x.is_some_and(|last| x - last > max_gap_ms as f64 + step) && !run.is_empty() {
             runs.push(std::mem::take(&mut run));
         }
         last_x = Some(x);
@@ -150,13 +192,7 @@ pub fn draw_envelopes(
     if !run.is_empty() {
         runs.push(run);
     }
-    chart
-        .draw_series(
-            runs.into_iter()
-                .map(|points| PathElement::new(points, style)),
-        )
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    runs
 }
 
 /// Times for the x labels on round UT values (every 10 s, 5 min, 1 h, …), at most `most`.
@@ -180,10 +216,10 @@ fn time_ticks(from_ms: i64, to_ms: i64, most: usize) -> Vec<f64> {
 }
 
 /// The y range: the data's extremes with a margin, never narrower than ±`min_half`.
-fn y_range(columns: &[Option<Envelope>], min_half: f64) -> (f64, f64) {
-    let (lo, hi) = columns
+fn y_range(traces: &[Trace<'_>], min_half: f64) -> (f64, f64) {
+    let (lo, hi) = traces
         .iter()
-        .flatten()
+        .flat_map(|trace| trace.columns.iter().flatten())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), e| {
             (lo.min(e.lo), hi.max(e.hi))
         });
