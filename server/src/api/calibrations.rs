@@ -29,11 +29,18 @@ use crate::calibration::start::start;
 use crate::error::ApiError;
 use crate::storage::NewAuditEntry;
 
+/// The largest action body: two 1-second reference days with room to spare.
+const ACTION_BODY_LIMIT: usize = 32 * 1024 * 1024;
+
 pub fn router() -> Router<Arc<AppState>> {
     Router::new()
         .route("/calibrations", get(list).post(create))
         .route("/calibrations/{id}", get(one))
-        .route("/calibrations/{id}/actions", post(action))
+        // A `compare` action carries the reference's IAGA-2002 days: 6 MB for a 1-second day.
+        .route(
+            "/calibrations/{id}/actions",
+            post(action).layer(axum::extract::DefaultBodyLimit::max(ACTION_BODY_LIMIT)),
+        )
 }
 
 #[derive(Debug, Deserialize)]

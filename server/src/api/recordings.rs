@@ -21,7 +21,7 @@ use serde::Deserialize;
 use taratura_shared::api::RecordedDay;
 use taratura_shared::convert::Cadence;
 use taratura_shared::convert_lemibin::{Site, lemibin_to_iaga};
-use taratura_shared::iaga::write_iaga;
+use taratura_shared::iaga::{IagaFile, write_iaga};
 use taratura_shared::protocol::{DEFAULT_TIME_SHIFT, LemiBinHeader, RECORD_LEN};
 
 use crate::AppState;
@@ -128,9 +128,24 @@ async fn iaga2002(
         }
     };
     let site = Site::coded(query.station.as_deref().unwrap_or("LEM"));
-    let dir = recordings_dir(&state)?.to_path_buf();
-    let current = current_file(&state);
-    let text = tokio::task::spawn_blocking(move || -> Result<String, ApiError> {
+    let converted = convert_recording(&state, name, cadence, site).await?;
+    let text = write_iaga(&converted.header, &converted.records)
+        .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("writing IAGA-2002")))?;
+    Ok(([(header::CONTENT_TYPE, "text/plain; charset=utf-8")], text))
+}
+
+/// The recorded day `name` converted at `cadence`: what the API serves and what a session's
+/// comparison step compares. A name that is not listed is 404; a recording that cannot be
+/// converted is 400 naming the file and why.
+pub(crate) async fn convert_recording(
+    state: &AppState,
+    name: String,
+    cadence: Cadence,
+    site: Site,
+) -> Result<IagaFile, ApiError> {
+    let dir = recordings_dir(state)?.to_path_buf();
+    let current = current_file(state);
+    tokio::task::spawn_blocking(move || -> Result<IagaFile, ApiError> {
         let days = list_days(&dir, current.as_deref()).map_err(|e| {
             ApiError::Internal(anyhow::Error::new(e).context("listing the recordings"))
         })?;
@@ -148,12 +163,13 @@ async fn iaga2002(
         let time_shift_s = DEFAULT_TIME_SHIFT.num_milliseconds() as f64 / 1000.0;
         let converted = lemibin_to_iaga(&bytes, cadence, time_shift_s, &site)
             .map_err(|e| ApiError::BadRequest(format!("{}: {e}", day.name)))?;
-        write_iaga(&converted.header, &converted.records)
-            .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("writing IAGA-2002")))
+        Ok(IagaFile {
+            header: converted.header,
+            records: converted.records,
+        })
     })
     .await
-    .map_err(|e| ApiError::Internal(e.into()))??;
-    Ok(([(header::CONTENT_TYPE, "text/plain; charset=utf-8")], text))
+    .map_err(|e| ApiError::Internal(e.into()))?
 }
 
 /// Cuts a LemiBin file being written after its last whole record.

@@ -169,6 +169,55 @@ pub async fn act(
             .await?;
             Ok(Accepted::Running)
         }
+        (
+            CalibrationAction::Compare {
+                before,
+                after,
+                note,
+            },
+            StepId::Comparison,
+        ) => {
+            if before.is_none() && after.is_none() {
+                return Err(ApiError::BadRequest(
+                    "compare needs the day before, the day after, or both".into(),
+                ));
+            }
+            let before = match before {
+                Some(day) => Some(Box::new(
+                    super::compare::compare_day(&session.state, "the day before", day).await?,
+                )),
+                None => None,
+            };
+            let after = match after {
+                Some(day) => Some(Box::new(
+                    super::compare::compare_day(&session.state, "the day after", day).await?,
+                )),
+                None => None,
+            };
+            let reports: Vec<&taratura_shared::comparison::ComparisonReport> = before
+                .iter()
+                .chain(after.iter())
+                .map(|b| b.as_ref())
+                .collect();
+            let Some((start, end)) = super::compare::interval(&reports) else {
+                return Err(ApiError::BadRequest(
+                    "the compared days cover no interval".into(),
+                ));
+            };
+            let event = Event::ComparisonRecorded {
+                start,
+                end,
+                note: note.clone().unwrap_or_default(),
+                before,
+                after,
+            };
+            session
+                .apply(user, time, event, None, |_| {})
+                .await
+                .map_err(refusal)?;
+            after_change(session, user).await;
+            Ok(Accepted::Done)
+        }
         (CalibrationAction::Skip {}, StepId::Comparison) => {
             session
                 .apply(user, time, Event::SkipComparison, None, |_| {})
@@ -201,7 +250,7 @@ fn takes(step: StepId) -> &'static str {
         StepId::Null { .. } => "null and record",
         StepId::K2Baseline { .. } | StepId::K2Measure { .. } => "record",
         StepId::WriteK1 | StepId::WriteK2 { .. } => "write",
-        StepId::Comparison => "skip",
+        StepId::Comparison => "compare or skip",
         StepId::Done | StepId::Aborted => "nothing more",
     }
 }

@@ -15,6 +15,7 @@
 //! frames, command answers, reference readings. It never reads the simulator.
 
 pub mod actions;
+pub mod compare;
 pub mod frames;
 pub mod measure;
 pub mod ops;

@@ -117,6 +117,16 @@ pub enum CalibrationAction {
         #[serde(default)]
         confirm_changed: bool,
     },
+    /// `comparison`: record part 3, the day before and/or the day after compared with the
+    /// reference vector magnetometer; at least one of the two.
+    Compare {
+        #[serde(default)]
+        before: Option<ComparisonDay>,
+        #[serde(default)]
+        after: Option<ComparisonDay>,
+        #[serde(default)]
+        note: Option<String>,
+    },
     /// `comparison`: leave part 3 out.
     Skip {},
     /// Go back to `step` and measure it again.
@@ -136,11 +146,27 @@ impl CalibrationAction {
             CalibrationAction::Null {} => "null",
             CalibrationAction::Record {} => "record",
             CalibrationAction::Write { .. } => "write",
+            CalibrationAction::Compare { .. } => "compare",
             CalibrationAction::Skip {} => "skip",
             CalibrationAction::Remeasure { .. } => "remeasure",
             CalibrationAction::Abort { .. } => "abort",
         }
     }
+}
+
+/// One day of part 3: a day the server recorded (its name in `GET /api/recordings`) against
+/// the reference magnetometer's IAGA-2002 file of the same day. The recording is converted at
+/// the reference's cadence (1 min for 60 s or coarser, else 1 s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonDay {
+    pub recording: String,
+    /// The reference's IAGA-2002 text.
+    pub reference_iaga: String,
+    /// Which reference element is compared with which recorded one (`H`/`X`…); default:
+    /// every element both have values of.
+    #[serde(default)]
+    pub pairs: Vec<crate::comparison::ElementPair>,
 }
 
 /// A long action in progress (a reading window, a K sequence, a write).

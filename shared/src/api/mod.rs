@@ -15,7 +15,7 @@ pub mod user;
 pub use audit::AuditEntry;
 pub use calibration::{
     BusyView, CalibrationAction, CalibrationEventView, CalibrationStatus, CalibrationSummary,
-    CalibrationView, InstrumentIdentity, StartCalibration,
+    CalibrationView, ComparisonDay, InstrumentIdentity, StartCalibration,
 };
 pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
 pub use control::{ControlStatus, TakeControl};

@@ -7,6 +7,7 @@
 
 mod actions;
 mod busy;
+mod comparison_form;
 mod gauges;
 mod history;
 mod k1_results;

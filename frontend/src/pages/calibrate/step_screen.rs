@@ -6,6 +6,7 @@ use taratura_shared::procedure::StepId;
 
 use super::actions::ActionBar;
 use super::busy::BusyPanel;
+use super::comparison_form::ComparisonForm;
 use super::gauges::LiveGauges;
 use super::session::Session;
 use super::steps::{instruction, part_name, tag, title};
@@ -85,6 +86,7 @@ pub fn StepScreen(
     };
     let is_write = matches!(id, StepId::WriteK1 | StepId::WriteK2 { .. });
     let is_end = matches!(id, StepId::Done | StepId::Aborted);
+    let is_comparison = matches!(id, StepId::Comparison);
     let close = move |_| {
         if let Some(id) = session.view.with_untracked(|v| v.as_ref().map(|v| v.id)) {
             session.dismissed.set(Some(id));
@@ -109,6 +111,9 @@ pub fn StepScreen(
                 </div>
             })}
             <BusyPanel />
+            <Show when=move || is_comparison && me.is_operator() && session.active.get()>
+                <ComparisonForm />
+            </Show>
             <Show when=move || me.is_operator() && session.active.get()>
                 <ActionBar step=id />
             </Show>
