@@ -28,13 +28,6 @@ async fn idle(admin: &ApiClient, id: i64) -> Value {
     }
 }
 
-fn step(view: &Value) -> String {
-    view["step"]["id"]["step"]
-        .as_str()
-        .unwrap_or_default()
-        .to_string()
-}
-
 #[tokio::test]
 async fn the_comparison_step_records_the_reports_of_recorded_days() {
     let server = TaraturaServer::simulated(40.0, &[]).await;
