@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use taratura_tests::magpy::{magpy_python, magpy_summaries};
+
 use taratura_shared::iaga::{IagaFile, parse_iaga};
 use taratura_shared::protocol::{
     AcquisitionMode, ChecksumAlgorithm, DataFrame, GpsStatus, InstrumentTime, LemiBinHeader,
@@ -314,35 +316,6 @@ fn stdout_and_errors() {
     );
 }
 
-/// The Python with MagPy: `TARATURA_MAGPY_PYTHON`, else the workspace's `.toolchain/magpy`
-/// (made by `scripts/magpy-env`). Missing: a note, or a failure under `CI=true`.
-fn magpy_python() -> Option<PathBuf> {
-    let candidate = std::env::var_os("TARATURA_MAGPY_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../.toolchain/magpy/bin/python"
-            ))
-        });
-    let works = Command::new(&candidate)
-        .args(["-c", "import magpy.stream"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if works {
-        return Some(candidate);
-    }
-    let message = format!(
-        "no Python with MagPy at {} (run scripts/magpy-env or set TARATURA_MAGPY_PYTHON)",
-        candidate.display()
-    );
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{message} (CI=true)");
-    }
-    eprintln!("note: {message}; MagPy test not run");
-    None
-}
-
 #[test]
 fn magpy_reads_both_files() {
     let Some(python) = magpy_python() else { return };
@@ -352,38 +325,7 @@ fn magpy_reads_both_files() {
     let minute = dir.path().join("aqu20261211vmin.min");
     let ours_second = convert(&input, "1s", &second, &["--station", "AQU"]);
     let ours_minute = convert(&input, "1min", &minute, &["--station", "AQU"]);
-    let script = r#"
-import json, sys, math
-from magpy.stream import read
-out = []
-for path in sys.argv[1:]:
-    st = read(path)
-    x = st._get_column('x')
-    present = [i for i, v in enumerate(x) if not math.isnan(float(v))]
-    out.append({
-        "records": len(st),
-        "station": st.header.get('StationIAGAcode') or st.header.get('StationID'),
-        "present": len(present),
-        "first": present[0] if present else None,
-        "x": float(x[present[0] + 10]) if present else None,
-        "period": st.samplingrate(),
-    })
-print(json.dumps(out))
-"#;
-    let output = Command::new(&python)
-        .args(["-c", script])
-        .arg(&second)
-        .arg(&minute)
-        .output()
-        .expect("python runs");
-    assert!(
-        output.status.success(),
-        "MagPy failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let line = stdout.lines().last().expect("MagPy printed the summary");
-    let read: serde_json::Value = serde_json::from_str(line).expect("JSON from the script");
+    let read = magpy_summaries(&python, &[second.clone(), minute.clone()]);
     for (summary, ours, period) in [
         (&read[0], &ours_second, 1.0),
         (&read[1], &ours_minute, 60.0),

@@ -3,6 +3,7 @@
 pub mod browser;
 pub mod calibration;
 pub mod client;
+pub mod magpy;
 pub mod pages;
 pub mod server;
 

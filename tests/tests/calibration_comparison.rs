@@ -147,15 +147,16 @@ async fn the_comparison_step_records_the_reports_of_recorded_days() {
     let ratio = x["scale_ratio"].as_f64().expect("ratio");
     let se = x["scale_ratio_std_error"].as_f64().expect("se");
     if x["resolvable"] == true {
-        // Within 1 ppm. Not yet within the stated error: over a calibration's rotations
-        // (X spanning tens of µT) the stated error is ~0.01 ppm, and the ratio came out
-        // 0.2 ppm off in two runs; why is an open question (see docs/comparison.md).
-        let off_ppm = (ratio * 1.0005 - 1.0) * 1e6;
+        // Within three of the stated standard errors (a false alarm in 0.3 % of runs). Over a
+        // calibration's rotations the sensor stands at a few positions tens of µT apart, and
+        // the readings of one position repeat one rounded value: the stated error counts
+        // their rounding once, not once per reading (docs/comparison.md).
+        let z = (ratio - 1.0 / 1.0005) / se;
         eprintln!(
-            "X ratio {ratio} ± {se}: {off_ppm:+.3} ppm off, z = {:.1}",
-            (ratio - 1.0 / 1.0005) / se
+            "X ratio {ratio} ± {se}: {:+.3} ppm off, z = {z:.1}",
+            (ratio * 1.0005 - 1.0) * 1e6
         );
-        assert!(off_ppm.abs() < 1.0, "{ratio} ± {se}: {off_ppm:+.3} ppm off");
+        assert!(z.abs() <= 3.0, "{ratio} ± {se}: z = {z:.1}");
     } else {
         assert!(
             x["verdict"]

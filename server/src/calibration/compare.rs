@@ -5,8 +5,9 @@
 
 use chrono::{DateTime, Utc};
 use taratura_shared::api::ComparisonDay;
-use taratura_shared::comparison::{ComparisonReport, Precision, compare_iaga_with};
-use taratura_shared::convert::Cadence;
+use taratura_shared::comparison::{
+    ComparisonReport, Precision, cadence_for_reference, compare_iaga_with, record_interval_s,
+};
 use taratura_shared::convert_lemibin::Site;
 use taratura_shared::iaga::parse_iaga;
 
@@ -23,19 +24,12 @@ pub async fn compare_day(
     let reference = parse_iaga(day.reference_iaga.as_bytes())
         .map_err(|e| ApiError::BadRequest(format!("{which}: the reference file: {e}")))?;
     let station = reference.header.station().unwrap_or("LEM").to_string();
-    let cadence_s = match (reference.records.first(), reference.records.get(1)) {
-        (Some(a), Some(b)) => (b.time - a.time).num_seconds(),
-        _ => {
-            return Err(ApiError::BadRequest(format!(
-                "{which}: the reference file has fewer than two records"
-            )));
-        }
+    let Some(cadence_s) = record_interval_s(&reference) else {
+        return Err(ApiError::BadRequest(format!(
+            "{which}: the reference file has fewer than two records"
+        )));
     };
-    let cadence = if cadence_s >= 60 {
-        Cadence::Minute
-    } else {
-        Cadence::Second
-    };
+    let cadence = cadence_for_reference(Some(cadence_s));
     let site = if station.len() == 3 {
         Site::coded(&station)
     } else {

@@ -256,18 +256,30 @@ pub fn compare_pairs_with(
     let residual_variance = residual_squares / (count - 2.0);
     let inflation = correlation_inflation(&residuals, &level_order);
     let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
-    let scatter_governs = residual_variance * inflation > rounding_variance;
-    let point_variance = (residual_variance * inflation).max(rounding_variance);
+    // Equal rounded values share one rounding error (a sensor standing still reads the same
+    // value many times): the floor counts each group of equal values once, with its weight.
+    let candidate_groups = RoundingGroups::of(candidate, q_c, mean_x, reference);
+    let reference_groups = RoundingGroups::of(reference, q_r, mean_x, reference);
+    let slope_floor = (q_c * q_c * candidate_groups.leverage
+        + scale_ratio * scale_ratio * q_r * q_r * reference_groups.leverage)
+        / 12.0
+        / (sxx * sxx);
+    let slope_scatter = residual_variance * inflation / sxx;
+    let scatter_governs = slope_scatter > slope_floor;
     let scale_ratio_dilution = -scale_ratio * count * (q_r * q_r / 12.0) / sxx;
-    let statistical = (point_variance / sxx).sqrt();
+    let statistical = slope_scatter.max(slope_floor).sqrt();
     let scale_ratio_std_error = statistical.hypot(scale_ratio_dilution);
 
     // The mean difference: the same, about the mean.
     let difference_variance = sdd / (count - 1.0);
     let difference_inflation = correlation_inflation(&differences, &level_order);
-    let difference_floor = (q_c * q_c + q_r * q_r) / 12.0;
-    let mean_difference_std_error =
-        ((difference_variance * difference_inflation).max(difference_floor) / count).sqrt();
+    let mean_floor = (q_c * q_c * candidate_groups.multiplicity
+        + q_r * q_r * reference_groups.multiplicity)
+        / 12.0
+        / (count * count);
+    let mean_difference_std_error = (difference_variance * difference_inflation / count)
+        .max(mean_floor)
+        .sqrt();
 
     let (low, high) = reference
         .iter()
@@ -297,6 +309,9 @@ pub fn compare_pairs_with(
         rounding_noise: rounding_variance.sqrt(),
         effective_pairs: if scatter_governs {
             count / inflation
+        } else if slope_floor > 0.0 {
+            // As many independent points as would give the floor's error.
+            (count * rounding_variance / sxx / slope_floor).min(count)
         } else {
             count
         },
@@ -388,6 +403,48 @@ fn span_for_error(span: f64, statistical: f64, dilution: f64, tolerance: f64) ->
     let (a2, b2, t2) = (a * a, b * b, tolerance * tolerance);
     let z = 2.0 * t2 / (a2 + (a2 * a2 + 4.0 * b2 * t2).sqrt());
     Some(1.0 / z.sqrt())
+}
+
+/// The points that share a rounding error: those whose values are equal after rounding to
+/// `q`. For the slope, a group weighs `(Σ_g (x_i − x̄))²`, the square of its summed leverage
+/// on the reference; for the mean, `n_g²`. With every value distinct these are `Sxx` and `n`,
+/// the textbook independent floor; with a sensor at a few fixed positions, few groups and a
+/// floor that no number of repeated readings lowers.
+struct RoundingGroups {
+    /// `Σ_g (Σ_{i∈g} (x_i − x̄))²`.
+    leverage: f64,
+    /// `Σ_g n_g²`.
+    multiplicity: f64,
+}
+
+impl RoundingGroups {
+    fn of(values: &[f64], q: f64, mean_x: f64, reference: &[f64]) -> RoundingGroups {
+        if q <= 0.0 {
+            return RoundingGroups {
+                leverage: 0.0,
+                multiplicity: 0.0,
+            };
+        }
+        let mut groups: std::collections::HashMap<i64, (f64, f64)> =
+            std::collections::HashMap::new();
+        for (&value, &x) in values.iter().zip(reference) {
+            // Values are finite and the grid is one they sit on: the step count fits an i64.
+            let step = (value / q).round() as i64;
+            let group = groups.entry(step).or_insert((0.0, 0.0));
+            group.0 += x - mean_x;
+            group.1 += 1.0;
+        }
+        groups.values().fold(
+            RoundingGroups {
+                leverage: 0.0,
+                multiplicity: 0.0,
+            },
+            |sum, &(dx, n)| RoundingGroups {
+                leverage: sum.leverage + dx * dx,
+                multiplicity: sum.multiplicity + n * n,
+            },
+        )
+    }
 }
 
 /// Indices of the reference values in increasing level (ties in time order).
@@ -576,7 +633,8 @@ mod tests {
             .iter()
             .map(|x| mean + (x - mean) * stretch)
             .collect();
-        let statistical = floor / stretch;
+        let found = (c.scale_ratio_std_error.powi(2) - c.scale_ratio_dilution.powi(2)).sqrt();
+        let statistical = found / stretch;
         let dilution = c.scale_ratio_dilution.abs() / (stretch * stretch);
         assert!(
             (statistical.hypot(dilution) - DEFAULT_TOLERANCE).abs() < 1e-6 * DEFAULT_TOLERANCE,
@@ -737,6 +795,49 @@ mod tests {
         eprintln!("{within} of {trials} draws within ±2 standard errors (worst |z| {worst:.2})");
         assert!(
             (0.92..=0.98).contains(&share),
+            "{within} of {trials} within ±2 standard errors (worst |z| {worst:.1})"
+        );
+    }
+
+    /// A calibration's rotations: the sensor stands still at a few positions tens of µT apart,
+    /// each read many times with noise below the resolution, so that the readings of one
+    /// position repeat the same rounded value. Their rounding errors are one error, however
+    /// many times it is read: the stated error must say so.
+    #[test]
+    fn the_standard_error_is_calibrated_for_a_sensor_at_fixed_positions() {
+        let mut draws = Draws(0x5EED_0003);
+        let trials = 500;
+        let mut within = 0;
+        let mut worst: f64 = 0.0;
+        for _ in 0..trials {
+            let positions = 2 + (draws.next_u64() % 5) as usize;
+            let readings = 10 + (draws.next_u64() % 60) as usize;
+            let ratio = draws.uniform(0.999, 1.001);
+            let offset = draws.uniform(-50.0, 50.0);
+            let noise = [0.0, 0.0005, 0.001, 0.003][(draws.next_u64() % 4) as usize];
+            let mut reference = Vec::new();
+            let mut candidate = Vec::new();
+            for _ in 0..positions {
+                let field = draws.uniform(-50_000.0, 50_000.0);
+                for _ in 0..readings {
+                    reference.push(round_to(field + noise * draws.gauss(), 0.01));
+                    candidate.push(round_to(
+                        ratio * field + offset + noise * draws.gauss(),
+                        0.01,
+                    ));
+                }
+            }
+            let c = compare_pairs("X", &reference, &candidate).expect("comparison");
+            let z = (c.scale_ratio - ratio) / c.scale_ratio_std_error;
+            worst = worst.max(z.abs());
+            if z.abs() <= 2.0 {
+                within += 1;
+            }
+        }
+        let share = within as f64 / trials as f64;
+        eprintln!("{within} of {trials} draws within ±2 standard errors (worst |z| {worst:.2})");
+        assert!(
+            (0.92..=0.99).contains(&share),
             "{within} of {trials} within ±2 standard errors (worst |z| {worst:.1})"
         );
     }

@@ -17,14 +17,18 @@
 //! resolvable from these data, with the span of the reference that would resolve it.
 //!
 //! [`component`] holds the statistics of one paired component, [`align`] pairs two series by UT
-//! time, [`report`] compares two IAGA-2002 files element by element.
+//! time, [`cadence`] filters a 1-second file to minutes before it meets a 1-minute one, [`report`] compares two IAGA-2002 files element by element.
 
 pub mod align;
+pub mod cadence;
 pub mod component;
 mod error;
 pub mod report;
 
 pub use align::{TimedValue, pair_by_time};
+pub use cadence::{
+    at_common_cadence, cadence_for_reference, record_interval_s, seconds_to_minutes,
+};
 pub use component::{
     ComponentComparison, DEFAULT_TOLERANCE, Precision, compare_pairs, compare_pairs_with,
     detect_resolution,

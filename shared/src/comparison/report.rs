@@ -5,6 +5,7 @@ use chrono::{DateTime, NaiveDateTime, Utc};
 use serde::{Deserialize, Serialize};
 
 use super::align::{TimedValue, pair_by_time};
+use super::cadence::at_common_cadence;
 use super::component::{ComponentComparison, Precision, compare_pairs_with};
 use super::error::ComparisonError;
 use crate::iaga::IagaFile;
@@ -64,6 +65,10 @@ pub struct ComparisonReport {
     /// all 99999 in one file.
     #[serde(default)]
     pub skipped: Vec<SkippedElement>,
+    /// What was done to bring the two to one cadence, in words (a 1-second file filtered to
+    /// minutes against a 1-minute one); `None` when they were paired as they are.
+    #[serde(default)]
+    pub cadence_note: Option<String>,
 }
 
 /// Compares `candidate` with `reference` for each pair, or — with no pairs given — for every
@@ -90,6 +95,10 @@ pub fn compare_iaga_with(
     pairs: &[ElementPair],
     precision: &Precision,
 ) -> Result<ComparisonReport, ComparisonError> {
+    span(reference, "reference")?;
+    span(candidate, "candidate")?;
+    let (reference, candidate, cadence_note) = at_common_cadence(reference, candidate);
+    let (reference, candidate) = (reference.as_ref(), candidate.as_ref());
     let reference_span = span(reference, "reference")?;
     let candidate_span = span(candidate, "candidate")?;
     let start = reference_span.0.max(candidate_span.0);
@@ -159,6 +168,7 @@ pub fn compare_iaga_with(
         end: Some(end.and_utc()),
         elements,
         skipped,
+        cadence_note,
     })
 }
 
@@ -173,7 +183,7 @@ pub struct PairedSample {
 
 /// The paired values of `pair` with their times, in time order: the same pairing as
 /// [`compare_iaga_with`] (exact time stamps, both values present, a repeated time stamp
-/// counted once), so the plots show exactly the points the statistics were computed from.
+/// counted once, a 1-second file filtered to minutes against a 1-minute one), so the plots show exactly the points the statistics were computed from.
 pub fn paired_series(
     reference: &IagaFile,
     candidate: &IagaFile,
@@ -181,6 +191,8 @@ pub fn paired_series(
 ) -> Result<Vec<PairedSample>, ComparisonError> {
     span(reference, "reference")?;
     span(candidate, "candidate")?;
+    let (reference, candidate, _) = at_common_cadence(reference, candidate);
+    let (reference, candidate) = (reference.as_ref(), candidate.as_ref());
     let column_r = column(reference, "reference", &pair.reference)?;
     let column_c = column(candidate, "candidate", &pair.candidate)?;
     let (mut i, mut j) = (0, 0);

@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use taratura_shared::comparison::{cadence_for_reference, record_interval_s};
 use taratura_shared::convert::Cadence;
 use taratura_shared::convert_lemibin::{Site, lemibin_to_iaga};
 use taratura_shared::iaga::{IagaFile, parse_iaga};
@@ -24,22 +25,14 @@ pub struct Loaded {
 impl Loaded {
     /// The interval between records, in seconds, from the first two (60 for minute files).
     pub fn cadence_s(&self) -> Option<i64> {
-        let records = &self.file.records;
-        match (records.first(), records.get(1)) {
-            (Some(a), Some(b)) => Some((b.time - a.time).num_seconds()),
-            _ => None,
-        }
+        record_interval_s(&self.file)
     }
 }
 
-/// The cadence to convert 10 Hz data to so that it pairs with a reference of `reference_s`.
+/// The cadence to convert 10 Hz data to so that it pairs with a reference of `reference_s`
+/// (the shared rule, as the server's session applies it).
 pub fn cadence_for(reference_s: Option<i64>) -> Cadence {
-    match reference_s {
-        Some(s) if s >= 60 => Cadence::Minute,
-        Some(_) => Cadence::Second,
-        // No reference yet: minutes, the report's comparison.
-        None => Cadence::Minute,
-    }
+    cadence_for_reference(reference_s)
 }
 
 pub fn cadence_query(cadence: Cadence) -> &'static str {

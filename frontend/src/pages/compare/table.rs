@@ -77,8 +77,13 @@ pub fn StatisticsTable(side: &'static str, report: ComparisonReport) -> impl Int
         ),
         _ => String::new(),
     };
+    let cadence_note = report
+        .cadence_note
+        .clone()
+        .map(|note| view! { <p class="muted cadence-note">{note}</p> });
     view! {
         <p class="muted compare-span">{span}</p>
+        {cadence_note}
         <div class="table-scroll">
             <table class="compare-stats" id=format!("{side}-stats")>
                 <thead>

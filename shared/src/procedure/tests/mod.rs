@@ -980,6 +980,7 @@ fn comparison_is_recorded_or_skipped() {
             start: Some(time(0)),
             end: Some(time(86_340)),
             skipped: vec![],
+            cadence_note: None,
             elements: vec![crate::comparison::ElementComparison {
                 reference_element: "X".into(),
                 candidate_element: "X".into(),
