@@ -475,3 +475,91 @@ fn a_bad_tolerance_or_resolution_is_a_usage_error() {
         assert!(stderr.contains(message), "{stderr}");
     }
 }
+
+/// Writes `reference` through `edit` (header and records) and the strict writer.
+fn edited_copy(
+    reference: &std::path::Path,
+    out: &std::path::Path,
+    edit: impl FnOnce(&mut taratura_shared::iaga::IagaFile),
+) {
+    use taratura_shared::iaga::{parse_iaga, write_iaga};
+    let mut file = parse_iaga(&std::fs::read(reference).expect("readable")).expect("parses");
+    edit(&mut file);
+    let text = write_iaga(&file.header, &file.records).expect("the strict writer");
+    std::fs::write(out, text).expect("write the copy");
+}
+
+#[test]
+fn mismatched_files_are_named_and_a_second_file_meets_minutes_filtered() {
+    use taratura_shared::iaga::IagaValue;
+    let month = repo_testdata("BOU201601vmin.min");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let refused = |reference: &std::path::Path, candidate: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "iaga",
+            "compare",
+            reference.to_str().expect("UTF-8 path"),
+            candidate.to_str().expect("UTF-8 path"),
+        ];
+        args.extend_from_slice(extra);
+        let output = taratura(&args);
+        assert!(!output.status.success(), "{args:?} succeeded");
+        String::from_utf8_lossy(&output.stderr).trim().to_string()
+    };
+
+    // Another station's file: refused as the likely wrong file, compared when asked.
+    let elsewhere = tmp.path().join("frn.min");
+    edited_copy(&month, &elsewhere, |file| {
+        for record in &mut file.header.records {
+            if record.label == "IAGA CODE" {
+                record.value = "FRN".into();
+            }
+        }
+    });
+    let message = refused(&month, &elsewhere, &[]);
+    assert!(
+        message.contains("the reference is from station BOU but the candidate from FRN"),
+        "{message}"
+    );
+    let report = compare(&month, &elsewhere, &["--any-station"]);
+    assert_eq!(report["candidate_station"], "FRN", "{report}");
+
+    // An element with no value at all: named when asked for, left out with its reason when
+    // the pairs are found.
+    let no_z = tmp.path().join("no_z.min");
+    edited_copy(&month, &no_z, |file| {
+        for record in &mut file.records {
+            record.values[2] = IagaValue::from_number(99_999.0);
+        }
+    });
+    let message = refused(&month, &no_z, &["--pair", "Z"]);
+    assert!(message.contains("Z:"), "{message}");
+    let report = compare(&month, &no_z, &[]);
+    let skipped = report["skipped"].to_string();
+    assert!(skipped.contains("\"Z\""), "{report}");
+
+    // The 1-second quarter hour against minutes made from it: the seconds are filtered to
+    // minutes first, and said to be.
+    let seconds = repo_testdata("BOU20200101vsec.sec");
+    let minutes = tmp.path().join("bou_min.min");
+    edited_copy(&seconds, &minutes, |file| {
+        *file = taratura_shared::comparison::seconds_to_minutes(file);
+    });
+    let report = compare(&minutes, &seconds, &[]);
+    let note = report["cadence_note"].as_str().unwrap_or_default();
+    assert!(
+        note.starts_with("the candidate's 1-second values were filtered to 1 minute"),
+        "{report}"
+    );
+    let h = &report["elements"][0];
+    assert_eq!(h["candidate_element"], "H", "{h}");
+    let pairs = h["pairs"].as_u64().unwrap_or(0);
+    assert!((12..=15).contains(&pairs), "{h}");
+    // The same filter on the same seconds: the minutes agree to their last decimal.
+    assert!(
+        h["mean_difference"].as_f64().unwrap_or(1.0).abs() < 0.006,
+        "{h}"
+    );
+    let same = compare(&seconds, &seconds, &[]);
+    assert!(same["cadence_note"].is_null(), "{same}");
+}

@@ -85,6 +85,10 @@ async fn the_comparison_step_records_the_reports_of_recorded_days() {
     }
     let reference_iaga = write_iaga(&reference.header, &reference.records).expect("writable");
 
+    let other_month = std::fs::read_to_string(
+        taratura_tests::workspace_root().join("tests/fixtures/usgs/BOU201601vmin.min"),
+    )
+    .expect("the Boulder month");
     // Refusals: nothing recorded, the step unchanged.
     for (body, expected) in [
         (
@@ -98,6 +102,11 @@ async fn the_comparison_step_records_the_reports_of_recorded_days() {
         (
             json!({"action": "compare", "before": {"recording": "nothing.bin", "reference_iaga": reference_iaga}}),
             "no recording named",
+        ),
+        // A reference of another month (the real Boulder January 2016): nothing in common.
+        (
+            json!({"action": "compare", "before": {"recording": recording, "reference_iaga": other_month}}),
+            "the two files do not overlap in time",
         ),
         (
             json!({"action": "compare", "before": {"recording": recording, "reference_iaga": reference_iaga, "extra": 1}}),

@@ -59,6 +59,10 @@ pub enum IagaCommand {
         /// error exceeds it is not resolvable from the data.
         #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_TOLERANCE, value_parser = tolerance)]
         tolerance: f64,
+        /// Compare files whose headers name different stations (refused by default, as the
+        /// likely wrong file).
+        #[arg(long)]
+        any_station: bool,
     },
 }
 
@@ -78,6 +82,7 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
             reference_resolution,
             candidate_resolution,
             tolerance,
+            any_station,
         } => {
             let reference = read_iaga(&reference)?;
             let candidate = read_iaga(&candidate)?;
@@ -85,6 +90,7 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
                 reference_resolution: reference_resolution.or(resolution),
                 candidate_resolution: candidate_resolution.or(resolution),
                 tolerance,
+                any_station,
             };
             let report = compare_iaga_with(&reference, &candidate, &pairs, &precision)?;
             println!("{}", comparison_json(&report)?);

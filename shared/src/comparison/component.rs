@@ -26,6 +26,10 @@ pub struct Precision {
     pub candidate_resolution: Option<f64>,
     /// A scale ratio whose standard error exceeds this (as |K − 1|) is not resolvable.
     pub tolerance: f64,
+    /// Compare files whose headers name different stations (a neighbouring observatory's
+    /// reference); by default that is refused as the likely wrong file.
+    #[serde(default)]
+    pub any_station: bool,
 }
 
 impl Default for Precision {
@@ -34,6 +38,7 @@ impl Default for Precision {
             reference_resolution: None,
             candidate_resolution: None,
             tolerance: DEFAULT_TOLERANCE,
+            any_station: false,
         }
     }
 }
@@ -651,6 +656,7 @@ mod tests {
                 reference_resolution: Some(0.01),
                 candidate_resolution: Some(0.01),
                 tolerance: DEFAULT_TOLERANCE,
+                any_station: false,
             },
         )
         .expect("comparison");
@@ -700,6 +706,7 @@ mod tests {
             reference_resolution: r,
             candidate_resolution: None,
             tolerance: t,
+            any_station: false,
         };
         assert_eq!(
             compare_pairs_with("H", &x, &x, &precision(None, 0.0)).map_err(|e| e.to_string()),

@@ -73,4 +73,12 @@ pub enum ComparisonError {
         reference: String,
         candidate: String,
     },
+    #[error(
+        "the reference is from station {reference} but the candidate from {candidate}: the \
+         files are not from the same observatory (if that is meant, allow different stations)"
+    )]
+    DifferentStations {
+        reference: String,
+        candidate: String,
+    },
 }

@@ -97,6 +97,15 @@ pub fn compare_iaga_with(
 ) -> Result<ComparisonReport, ComparisonError> {
     span(reference, "reference")?;
     span(candidate, "candidate")?;
+    if let (Some(r), Some(c)) = (reference.header.station(), candidate.header.station())
+        && !precision.any_station
+        && !r.trim().eq_ignore_ascii_case(c.trim())
+    {
+        return Err(ComparisonError::DifferentStations {
+            reference: r.trim().to_string(),
+            candidate: c.trim().to_string(),
+        });
+    }
     let (reference, candidate, cadence_note) = at_common_cadence(reference, candidate);
     let (reference, candidate) = (reference.as_ref(), candidate.as_ref());
     let reference_span = span(reference, "reference")?;
@@ -133,7 +142,7 @@ pub fn compare_iaga_with(
             candidate_resolution: precision
                 .candidate_resolution
                 .or_else(|| Some(column_resolution(candidate, column_c))),
-            tolerance: precision.tolerance,
+            ..*precision
         };
         match compare_pairs_with(&name, &x, &y, &column_precision) {
             Ok(stats) => elements.push(ElementComparison {
@@ -345,6 +354,34 @@ mod tests {
 
     fn wave(m: i64) -> f64 {
         30.0 * (m as f64 / 90.0).sin()
+    }
+
+    #[test]
+    fn files_of_different_stations_are_refused_unless_allowed() {
+        let reference = file(["X", "Y", "Z", "F"], 0, |m| {
+            [20_000.0 + m as f64, 0.0, 0.0, 0.0]
+        });
+        let mut candidate = reference.clone();
+        for record in &mut candidate.header.records {
+            if record.label == "IAGA CODE" {
+                record.value = "LAQ".into();
+            }
+        }
+        let error = compare_iaga(&reference, &candidate, &[]).map_err(|e| e.to_string());
+        assert_eq!(
+            error,
+            Err(
+                "the reference is from station TST but the candidate from LAQ: the files are not \
+                 from the same observatory (if that is meant, allow different stations)"
+                    .to_string()
+            )
+        );
+        let allowed = Precision {
+            any_station: true,
+            ..Precision::default()
+        };
+        let report = compare_iaga_with(&reference, &candidate, &[], &allowed).expect("allowed");
+        assert_eq!(report.candidate_station.as_deref(), Some("LAQ"));
     }
 
     #[test]

@@ -20,6 +20,9 @@ pub struct Loaded {
     /// What the page says it is: a file name, or a recorded day.
     pub label: String,
     pub file: Arc<IagaFile>,
+    /// Converted from 10 Hz data here or by the server: its station code is a label chosen
+    /// for the conversion, not a claim about where it was measured.
+    pub converted: bool,
 }
 
 impl Loaded {
@@ -79,6 +82,7 @@ pub fn parse_upload(
     Ok(Loaded {
         label: name.to_string(),
         file: Arc::new(file),
+        converted: is_lemibin && lemibin_allowed,
     })
 }
 
@@ -94,5 +98,6 @@ pub async fn fetch_recording(name: &str, cadence: Cadence) -> Result<Loaded, Str
     Ok(Loaded {
         label: format!("{name} ({})", cadence_query(cadence)),
         file: Arc::new(file),
+        converted: true,
     })
 }

@@ -38,17 +38,18 @@ fn compare(
     reference: &Loaded,
     candidate: &Loaded,
     pairs: &[ElementPair],
+    any_station: bool,
 ) -> Result<Outcome, String> {
     if pairs.is_empty() {
         return Err(t("compare.error.no_pairs"));
     }
-    let report = compare_iaga_with(
-        &reference.file,
-        &candidate.file,
-        pairs,
-        &Precision::default(),
-    )
-    .map_err(|e| e.to_string())?;
+    // A conversion's station code is only its label: it stands beside the reference.
+    let precision = Precision {
+        any_station: any_station || candidate.converted,
+        ..Precision::default()
+    };
+    let report = compare_iaga_with(&reference.file, &candidate.file, pairs, &precision)
+        .map_err(|e| e.to_string())?;
     let mut plots = Vec::with_capacity(report.elements.len());
     for element in &report.elements {
         let pair = ElementPair {
@@ -92,6 +93,7 @@ pub fn ComparisonSide(
     let reference_error = RwSignal::new(None::<String>);
     let loading = RwSignal::new(false);
     let pairs = RwSignal::new(Vec::<ElementPair>::new());
+    let any_station = RwSignal::new(false);
 
     // A 10 Hz candidate is converted at the reference's cadence, again whenever it changes.
     let reference_cadence =
@@ -133,7 +135,8 @@ pub fn ComparisonSide(
     });
     let outcome = Memo::new(move |_| {
         let (r, c) = (reference.get()?, candidate.get()?);
-        Some(pairs.with(|pairs| compare(&r, &c, pairs)))
+        let any_station = any_station.get();
+        Some(pairs.with(|pairs| compare(&r, &c, pairs, any_station)))
     });
 
     Effect::new(move |_| {
@@ -284,6 +287,14 @@ pub fn ComparisonSide(
             {move || match (reference.get(), candidate.get()) {
                 (Some(r), Some(c)) => Some(view! {
                     <PairingEditor side=side reference=elements(&r.file) candidate=elements(&c.file) pairs=pairs />
+                    {(!c.converted).then(|| view! {
+                        <label class="check">
+                            <input type="checkbox" id=format!("{side}-any-station")
+                                prop:checked=move || any_station.get()
+                                on:change=move |ev| any_station.set(event_target_checked(&ev)) />
+                            <span>{move || t("compare.any_station")}</span>
+                        </label>
+                    })}
                 }),
                 _ => None,
             }}
