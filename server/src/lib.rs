@@ -8,6 +8,7 @@ pub mod calibration;
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod history;
 pub mod instrument;
 pub mod live;
 pub mod recording;

@@ -13,7 +13,7 @@ use crate::auth::{
     CurrentUser, Operator, ensure_first_operator, first_operator_notice, spawn_control_watch,
 };
 use crate::cli::serve::ServeArgs;
-use crate::instrument::{DriverCommand, InstrumentHandle, SerialConfig, spawn_serial};
+use crate::instrument::{SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
 use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_serial};
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
@@ -75,7 +75,6 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             state.recordings_dir = Some(dir.clone());
             tracing::info!(dir = %dir.display(), "recording the raw stream as LemiBin");
         }
-        tokio::spawn(read_coefficients_when_streaming(instrument.clone()));
         state.instrument = Some(instrument);
     } else {
         tracing::warn!("no instrument: start with --port PATH or --simulate");
@@ -88,7 +87,13 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         tracing::info!(port = %port, "reference magnetometer link started");
     }
 
+    let observatory = own_observatory(&args, state.storage.as_ref()).await?;
+    state.history = crate::history::History::new(observatory);
+
     let state = Arc::new(state);
+    if state.instrument.is_some() {
+        tokio::spawn(read_coefficients_when_streaming(state.clone()));
+    }
     bridge::spawn(state.clone());
     if state.instrument.is_some() {
         let resumed = crate::calibration::resume::resume_all(&state)
@@ -207,7 +212,10 @@ impl RecordableFrame for crate::instrument::ReceivedFrame {
 
 /// Once the instrument streams, read its coefficients so that K1 (for the one-step null) and
 /// the stored set are known and shown; as the vendor software does on connecting.
-async fn read_coefficients_when_streaming(instrument: InstrumentHandle) {
+async fn read_coefficients_when_streaming(state: Arc<AppState>) {
+    let Some(instrument) = state.instrument.clone() else {
+        return;
+    };
     let mut status = instrument.status_changes();
     loop {
         if status.borrow_and_update().recording {
@@ -217,10 +225,47 @@ async fn read_coefficients_when_streaming(instrument: InstrumentHandle) {
             return;
         }
     }
-    match instrument.execute(DriverCommand::ReadCoefficients).await {
-        Ok(_) => tracing::info!("instrument coefficients read"),
+    match crate::commands::read_coefficients(&instrument).await {
+        Ok(coefficients) => {
+            tracing::info!("instrument coefficients read");
+            crate::history::record_set(
+                &state,
+                &instrument,
+                &coefficients,
+                crate::history::SetOrigin::read(),
+                crate::history::SERVER_USER,
+            )
+            .await;
+        }
         Err(err) => tracing::warn!(error = %err, "could not read the instrument's coefficients"),
     }
+}
+
+/// The observatory given on the command line (then stored as this server's), else the one
+/// stored by an earlier start or set in the page.
+async fn own_observatory(
+    args: &ServeArgs,
+    storage: &dyn Storage,
+) -> anyhow::Result<Option<taratura_shared::api::Observatory>> {
+    let Some(code) = &args.observatory else {
+        return Ok(storage.own_observatory().await?);
+    };
+    let observatory = taratura_shared::api::Observatory {
+        code: code.clone(),
+        name: args
+            .observatory_name
+            .clone()
+            .unwrap_or_else(|| code.clone()),
+        latitude: args.observatory_latitude,
+        longitude: args.observatory_longitude,
+        elevation_m: args.observatory_elevation,
+    };
+    storage
+        .set_own_observatory(&observatory)
+        .await
+        .context("storing the observatory")?;
+    tracing::info!(observatory = %observatory.code, "observatory");
+    Ok(Some(observatory))
 }
 
 /// The database `<data_dir>/taratura.sqlite`; on first start prints the generated operator

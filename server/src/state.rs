@@ -44,6 +44,8 @@ pub struct AppState {
     pub recordings_dir: Option<PathBuf>,
     /// The calibration sessions running on this server.
     pub calibrations: crate::calibration::Calibrations,
+    /// This server's observatory and the instrument's identity, for its history.
+    pub history: crate::history::History,
 }
 
 impl AppState {
@@ -67,6 +69,7 @@ impl AppState {
             recording: None,
             recordings_dir: None,
             calibrations: Default::default(),
+            history: Default::default(),
         }
     }
 

@@ -74,7 +74,10 @@ pub async fn start(
         .ok_or_else(|| ApiError::Unavailable("no frame received yet: DAC codes unknown".into()))?;
 
     let serial_number = match instrument.execute(DriverCommand::ReadConfig).await {
-        Ok(DriverReply::Config { serial_number }) => Some(serial_number),
+        Ok(DriverReply::Config { serial_number }) => {
+            state.history.remember_serial(serial_number);
+            Some(serial_number)
+        }
         Ok(_) => None,
         Err(error) => return Err(CommandError::from(error).into()),
     };
@@ -121,6 +124,7 @@ pub async fn start(
         restore_dac: request.restore_dac.unwrap_or(true),
         expected_dac: None,
         pending: None,
+        observatory: state.history.observatory().map(|o| o.code),
     };
     let id = match state.storage.create_calibration(&record).await {
         Ok(id) => id,

@@ -2,6 +2,7 @@
 //! (backup of the instrument's set, the same-stop check that it is still that set, write,
 //! read-back compared bit for bit).
 
+use crate::history::SetOrigin;
 use std::sync::Arc;
 
 use serde_json::json;
@@ -109,8 +110,15 @@ pub async fn write(
             0.0,
         )
         .await;
-    let result =
-        commands::coefficients::write(&session.state, instrument, user, &next, false).await;
+    let result = commands::coefficients::write(
+        &session.state,
+        instrument,
+        user,
+        &next,
+        false,
+        SetOrigin::calibration(session.id),
+    )
+    .await;
     let arguments = json!({"step": step, "coefficients": next});
     audit(
         session,

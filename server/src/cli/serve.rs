@@ -58,6 +58,30 @@ pub struct ServeArgs {
     /// `trunk serve`); repeatable.
     #[arg(long = "allow-origin")]
     pub allowed_origins: Vec<String>,
+    /// IAGA code of the observatory this server is at (e.g. `LAQ`): recorded with every
+    /// coefficient set and session. Kept in the database: later starts need not repeat it.
+    #[arg(long, value_parser = parse_observatory_code)]
+    pub observatory: Option<String>,
+    /// The observatory's name (with `--observatory`; the code otherwise).
+    #[arg(long, requires = "observatory")]
+    pub observatory_name: Option<String>,
+    /// The observatory's geographic latitude and longitude in degrees, and elevation in m.
+    #[arg(long, requires = "observatory", allow_hyphen_values = true)]
+    pub observatory_latitude: Option<f64>,
+    #[arg(long, requires = "observatory", allow_hyphen_values = true)]
+    pub observatory_longitude: Option<f64>,
+    #[arg(long, requires = "observatory", allow_hyphen_values = true)]
+    pub observatory_elevation: Option<f64>,
+}
+
+fn parse_observatory_code(s: &str) -> Result<String, String> {
+    if taratura_shared::api::Observatory::valid_code(s) {
+        Ok(s.to_string())
+    } else {
+        Err(format!(
+            "{s:?} is not an IAGA code: three upper-case letters or digits, e.g. LAQ"
+        ))
+    }
 }
 
 /// Default `--data-dir` of `serve` and `user`: `data` in the working folder.

@@ -8,6 +8,7 @@ use taratura_shared::coefficients::Coefficients;
 
 use super::{CommandError, instrument_id, read_coefficients};
 use crate::AppState;
+use crate::history::{self, SetOrigin};
 use crate::instrument::{DriverCommand, DriverReply, InstrumentHandle};
 use crate::storage::NewSnapshot;
 
@@ -21,6 +22,7 @@ pub async fn write(
     user: &str,
     requested: &Coefficients,
     allow_large_change: bool,
+    origin: SetOrigin,
 ) -> Result<CommandOutcome, CommandError> {
     // The instrument stores float32: compare and report what it will actually hold.
     let block = requested.to_protocol_block();
@@ -117,10 +119,12 @@ pub async fn write(
             mismatches.join(", ")
         )));
     }
+    let read_back = Coefficients::from_protocol_block(read_back);
+    history::record_set(state, instrument, &read_back, origin, user).await;
     Ok(CommandOutcome::CoefficientsWritten {
         backup_id,
         changes,
-        read_back: Coefficients::from_protocol_block(read_back),
+        read_back,
     })
 }
 
@@ -155,9 +159,16 @@ mod tests {
         read_coefficients(&instrument).await.expect("first read");
         let mut requested = Coefficients::from_protocol_block(held);
         requested.k2x *= 1.0003;
-        let error = write(&state, &instrument, "anna", &requested, true)
-            .await
-            .expect_err("the instrument holds another set");
+        let error = write(
+            &state,
+            &instrument,
+            "anna",
+            &requested,
+            true,
+            SetOrigin::of_write(None),
+        )
+        .await
+        .expect_err("the instrument holds another set");
         let message = error.to_string();
         assert!(
             message.contains("changed since they were checked"),
@@ -172,9 +183,16 @@ mod tests {
         );
 
         // Tried again, the write checks against the set now known, and keeps its backup.
-        let outcome = write(&state, &instrument, "anna", &requested, true)
-            .await
-            .expect("second try");
+        let outcome = write(
+            &state,
+            &instrument,
+            "anna",
+            &requested,
+            true,
+            SetOrigin::of_write(None),
+        )
+        .await
+        .expect("second try");
         let CommandOutcome::CoefficientsWritten { backup_id, .. } = outcome else {
             panic!("unexpected outcome {outcome:?}");
         };
@@ -190,5 +208,30 @@ mod tests {
             backup.coefficients,
             Coefficients::from_protocol_block(changed)
         );
+        // The history has the written set, verified, as an import by anna of instrument #42
+        // (the serial number asked of the instrument on the way).
+        let sets = state
+            .storage
+            .coefficient_sets(taratura_shared::api::LEMI025, 42)
+            .await
+            .expect("history");
+        assert_eq!(sets.len(), 1, "{sets:?}");
+        assert_eq!(
+            sets[0].kind,
+            taratura_shared::api::CoefficientSetKind::Import
+        );
+        assert_eq!(sets[0].user, "anna");
+        // As the instrument holds them: float32.
+        assert_eq!(
+            sets[0].coefficients,
+            Coefficients::from_protocol_block(requested.to_protocol_block())
+        );
+        let found = state
+            .storage
+            .find_instruments(&crate::storage::InstrumentQuery::default())
+            .await
+            .expect("instruments");
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].serial_number, 42);
     }
 }

@@ -15,6 +15,7 @@ use taratura_shared::coefficients::Coefficients;
 pub use error::CommandError;
 
 use crate::AppState;
+use crate::history::{self, SetOrigin};
 use crate::instrument::{DriverCommand, DriverReply, InstrumentHandle};
 
 /// Runs one command for `user` against the instrument.
@@ -48,12 +49,24 @@ pub async fn run_command(
         }
         InstrumentCommand::ReadCoefficients => {
             let coefficients = read_coefficients(instrument).await?;
+            history::record_set(state, instrument, &coefficients, SetOrigin::read(), user).await;
             Ok(CommandOutcome::Coefficients { coefficients })
         }
         InstrumentCommand::WriteCoefficients {
             coefficients,
             allow_large_change,
-        } => coefficients::write(state, instrument, user, coefficients, *allow_large_change).await,
+            origin,
+        } => {
+            coefficients::write(
+                state,
+                instrument,
+                user,
+                coefficients,
+                *allow_large_change,
+                SetOrigin::of_write(origin.as_ref()),
+            )
+            .await
+        }
         InstrumentCommand::SetTime => {
             let time = chrono::Utc::now();
             instrument.execute(DriverCommand::SetTime(time)).await?;

@@ -35,6 +35,9 @@ pub struct CalibrationRecord {
     /// again from its beginning (it applied nothing yet).
     #[serde(default)]
     pub pending: Option<PendingAction>,
+    /// The IAGA code of the observatory the session ran at, when the server knew it.
+    #[serde(default)]
+    pub observatory: Option<String>,
 }
 
 /// A long action in progress, as stored.

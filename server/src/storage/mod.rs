@@ -3,10 +3,14 @@
 
 use async_trait::async_trait;
 use chrono::TimeDelta;
-use taratura_shared::api::{AuditEntry, CalibrationEventView, Role, UserInfo};
+use taratura_shared::api::{
+    AuditEntry, CalibrationEventView, CoefficientSetView, InstrumentSummary, Observatory, Role,
+    UserInfo,
+};
 
 mod calibration;
 mod error;
+mod history;
 pub mod sqlite;
 mod types;
 pub mod validate;
@@ -16,6 +20,7 @@ mod tests;
 
 pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;
+pub use history::{InstrumentQuery, InstrumentSighting, NewCoefficientSet};
 pub use sqlite::SqliteStorage;
 pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
 
@@ -108,4 +113,35 @@ pub trait Storage: Send + Sync + 'static {
     ) -> Result<Vec<(i64, CalibrationRecord)>, StorageError>;
     /// The active sessions with their history (to resume them after a restart).
     async fn active_calibrations(&self) -> Result<Vec<StoredCalibration>, StorageError>;
+    /// The sessions of the instrument with this serial number, oldest first.
+    async fn calibrations_of(
+        &self,
+        serial_number: u32,
+    ) -> Result<Vec<(i64, CalibrationRecord)>, StorageError>;
+
+    /// Makes `observatory` (added or updated) the one this server is at.
+    async fn set_own_observatory(&self, observatory: &Observatory) -> Result<(), StorageError>;
+    /// The observatory this server is at, once given.
+    async fn own_observatory(&self) -> Result<Option<Observatory>, StorageError>;
+    /// Adds or updates an observatory (by its IAGA code).
+    async fn upsert_observatory(&self, observatory: &Observatory) -> Result<(), StorageError>;
+    /// All observatories known here, by code.
+    async fn list_observatories(&self) -> Result<Vec<Observatory>, StorageError>;
+    /// Records that an instrument was seen: first seen the first time, last seen every time;
+    /// the station and observatory of the latest sighting that names them.
+    async fn instrument_seen(&self, seen: &InstrumentSighting) -> Result<(), StorageError>;
+    /// The instruments matching every condition given, by model and serial number.
+    async fn find_instruments(
+        &self,
+        query: &InstrumentQuery,
+    ) -> Result<Vec<InstrumentSummary>, StorageError>;
+    /// Saves a coefficient set; `false` when one with its id is already stored (nothing is
+    /// changed: a retried push stores it once). Non-finite coefficients are refused.
+    async fn save_coefficient_set(&self, set: &NewCoefficientSet) -> Result<bool, StorageError>;
+    /// An instrument's coefficient sets in the order they were stored here, oldest first.
+    async fn coefficient_sets(
+        &self,
+        model: &str,
+        serial_number: u32,
+    ) -> Result<Vec<CoefficientSetView>, StorageError>;
 }

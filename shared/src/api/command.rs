@@ -30,6 +30,10 @@ pub enum InstrumentCommand {
         coefficients: Coefficients,
         #[serde(default)]
         allow_large_change: bool,
+        /// Where the set comes from, for the instrument's history: a `.def` import (the
+        /// default), an edit, or a backup restored.
+        #[serde(default)]
+        origin: Option<crate::api::WriteOrigin>,
     },
     /// Set the instrument's clock from the server's (stop → set → start).
     SetTime,

@@ -6,6 +6,7 @@ pub mod calibration;
 pub mod command;
 pub mod control;
 pub mod health;
+pub mod history;
 pub mod instrument;
 pub mod live;
 pub mod recording;
@@ -20,6 +21,10 @@ pub use calibration::{
 pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
 pub use control::{ControlStatus, TakeControl};
 pub use health::{Health, k1_check_value};
+pub use history::{
+    CoefficientSetKind, CoefficientSetView, InstrumentSummary, LEMI025, Observatory, RecordSource,
+    WriteOrigin,
+};
 pub use instrument::{FrameCounters, InstrumentStatus, LinkState};
 pub use live::{LiveFrame, LiveMessage, LiveSample, ReferenceReading, ReferenceSource};
 pub use recording::{RecordedDay, RecordingStatus};

@@ -25,8 +25,9 @@ pub(super) async fn create(
     let json = serde_json::to_string(record)?;
     let key = record.instrument.key();
     let inserted = sqlx::query_scalar(
-        "INSERT INTO calibrations (instrument_key, status, operator, started, finished, record_json) \
-         VALUES (?, ?, ?, ?, ?, ?) RETURNING id",
+        "INSERT INTO calibrations \
+         (instrument_key, status, operator, started, finished, record_json, serial_number) \
+         VALUES (?, ?, ?, ?, ?, ?, ?) RETURNING id",
     )
     .bind(&key)
     .bind(record.status.name())
@@ -34,6 +35,7 @@ pub(super) async fn create(
     .bind(record.started)
     .bind(record.finished)
     .bind(json)
+    .bind(record.instrument.serial_number.map(i64::from))
     .fetch_one(pool)
     .await;
     match inserted {

@@ -9,13 +9,19 @@ use async_trait::async_trait;
 use chrono::TimeDelta;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use taratura_shared::api::{AuditEntry, CalibrationEventView, Role, UserInfo};
+use taratura_shared::api::{
+    AuditEntry, CalibrationEventView, CoefficientSetView, InstrumentSummary, Observatory, Role,
+    UserInfo,
+};
 
-use super::{CalibrationRecord, StoredCalibration};
+use super::{
+    CalibrationRecord, InstrumentQuery, InstrumentSighting, NewCoefficientSet, StoredCalibration,
+};
 use super::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, Storage, StorageError, UserRecord};
 
 mod audit;
 mod calibrations;
+mod history;
 mod sessions;
 mod snapshots;
 mod users;
@@ -225,5 +231,51 @@ impl Storage for SqliteStorage {
 
     async fn active_calibrations(&self) -> Result<Vec<StoredCalibration>, StorageError> {
         calibrations::active(&self.pool).await
+    }
+
+    async fn calibrations_of(
+        &self,
+        serial_number: u32,
+    ) -> Result<Vec<(i64, CalibrationRecord)>, StorageError> {
+        history::calibrations_of(&self.pool, serial_number).await
+    }
+
+    async fn set_own_observatory(&self, observatory: &Observatory) -> Result<(), StorageError> {
+        history::set_own_observatory(&self.pool, observatory).await
+    }
+
+    async fn own_observatory(&self) -> Result<Option<Observatory>, StorageError> {
+        history::own_observatory(&self.pool).await
+    }
+
+    async fn upsert_observatory(&self, observatory: &Observatory) -> Result<(), StorageError> {
+        history::upsert_observatory(&self.pool, observatory).await
+    }
+
+    async fn list_observatories(&self) -> Result<Vec<Observatory>, StorageError> {
+        history::list_observatories(&self.pool).await
+    }
+
+    async fn instrument_seen(&self, seen: &InstrumentSighting) -> Result<(), StorageError> {
+        history::instrument_seen(&self.pool, seen).await
+    }
+
+    async fn find_instruments(
+        &self,
+        query: &InstrumentQuery,
+    ) -> Result<Vec<InstrumentSummary>, StorageError> {
+        history::find_instruments(&self.pool, query).await
+    }
+
+    async fn save_coefficient_set(&self, set: &NewCoefficientSet) -> Result<bool, StorageError> {
+        history::save_set(&self.pool, set).await
+    }
+
+    async fn coefficient_sets(
+        &self,
+        model: &str,
+        serial_number: u32,
+    ) -> Result<Vec<CoefficientSetView>, StorageError> {
+        history::sets_of(&self.pool, model, serial_number).await
     }
 }

@@ -42,7 +42,9 @@ on_both_backends!(
     calibrations_keep_their_record_and_history_and_one_active_per_instrument,
 );
 
-fn at(seconds: i64) -> DateTime<Utc> {
+mod history;
+
+pub(super) fn at(seconds: i64) -> DateTime<Utc> {
     Utc.timestamp_opt(1_700_000_000 + seconds, 123_000_000)
         .single()
         .expect("valid time")
@@ -467,7 +469,7 @@ async fn open_names_a_folder_it_cannot_create() {
     assert!(err.to_string().contains("plain-file"), "{err}");
 }
 
-fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
+pub(super) fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
     use taratura_shared::api::{CalibrationStatus, InstrumentIdentity};
     use taratura_shared::procedure::{PerAxis, Procedure, ProcedureConfig};
     let before = Coefficients::seed_example();
@@ -494,6 +496,7 @@ fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
         restore_dac: true,
         expected_dac: None,
         pending: None,
+        observatory: Some("LAQ".into()),
     }
 }
 

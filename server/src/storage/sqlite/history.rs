@@ -1,0 +1,284 @@
+//! The `observatories`, `instruments` and `coefficient_sets` tables.
+
+use chrono::{DateTime, Utc};
+use sqlx::SqlitePool;
+use taratura_shared::api::{
+    CoefficientSetKind, CoefficientSetView, InstrumentSummary, Observatory, RecordSource,
+};
+use taratura_shared::coefficients::{Coefficients, write_def};
+
+use crate::storage::{
+    CalibrationRecord, InstrumentQuery, InstrumentSighting, NewCoefficientSet, StorageError,
+};
+
+/// Makes `observatory` this server's own (and no other).
+pub(super) async fn set_own_observatory(
+    pool: &SqlitePool,
+    observatory: &Observatory,
+) -> Result<(), StorageError> {
+    let mut tx = pool.begin().await?;
+    sqlx::query("UPDATE observatories SET is_self = 0 WHERE is_self = 1")
+        .execute(&mut *tx)
+        .await?;
+    upsert(&mut *tx, observatory).await?;
+    sqlx::query("UPDATE observatories SET is_self = 1 WHERE code = ?")
+        .bind(&observatory.code)
+        .execute(&mut *tx)
+        .await?;
+    tx.commit().await?;
+    Ok(())
+}
+
+pub(super) async fn own_observatory(
+    pool: &SqlitePool,
+) -> Result<Option<Observatory>, StorageError> {
+    let row: Option<ObservatoryRow> = sqlx::query_as(
+        "SELECT code, name, latitude, longitude, elevation_m FROM observatories WHERE is_self = 1",
+    )
+    .fetch_optional(pool)
+    .await?;
+    Ok(row.map(ObservatoryRow::into_observatory))
+}
+
+pub(super) async fn upsert_observatory(
+    pool: &SqlitePool,
+    observatory: &Observatory,
+) -> Result<(), StorageError> {
+    upsert(pool, observatory).await
+}
+
+async fn upsert<'e>(
+    executor: impl sqlx::SqliteExecutor<'e>,
+    observatory: &Observatory,
+) -> Result<(), StorageError> {
+    sqlx::query(
+        "INSERT INTO observatories (code, name, latitude, longitude, elevation_m) \
+         VALUES (?, ?, ?, ?, ?) ON CONFLICT (code) DO UPDATE SET name = excluded.name, \
+         latitude = excluded.latitude, longitude = excluded.longitude, \
+         elevation_m = excluded.elevation_m",
+    )
+    .bind(&observatory.code)
+    .bind(&observatory.name)
+    .bind(observatory.latitude)
+    .bind(observatory.longitude)
+    .bind(observatory.elevation_m)
+    .execute(executor)
+    .await?;
+    Ok(())
+}
+
+#[derive(sqlx::FromRow)]
+struct ObservatoryRow {
+    code: String,
+    name: String,
+    latitude: Option<f64>,
+    longitude: Option<f64>,
+    elevation_m: Option<f64>,
+}
+
+impl ObservatoryRow {
+    fn into_observatory(self) -> Observatory {
+        Observatory {
+            code: self.code,
+            name: self.name,
+            latitude: self.latitude,
+            longitude: self.longitude,
+            elevation_m: self.elevation_m,
+        }
+    }
+}
+
+pub(super) async fn list_observatories(
+    pool: &SqlitePool,
+) -> Result<Vec<Observatory>, StorageError> {
+    let rows: Vec<ObservatoryRow> = sqlx::query_as(
+        "SELECT code, name, latitude, longitude, elevation_m FROM observatories ORDER BY code",
+    )
+    .fetch_all(pool)
+    .await?;
+    Ok(rows
+        .into_iter()
+        .map(ObservatoryRow::into_observatory)
+        .collect())
+}
+
+pub(super) async fn instrument_seen(
+    pool: &SqlitePool,
+    seen: &InstrumentSighting,
+) -> Result<(), StorageError> {
+    // The station and place of the latest sighting win; a missing station or place does not
+    // erase a known one.
+    sqlx::query(
+        "INSERT INTO instruments (model, serial_number, station, observatory, first_seen, last_seen) \
+         VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (model, serial_number) DO UPDATE SET \
+         station = COALESCE(excluded.station, station), \
+         observatory = COALESCE(excluded.observatory, observatory), \
+         last_seen = excluded.last_seen",
+    )
+    .bind(&seen.model)
+    .bind(i64::from(seen.serial_number))
+    .bind(seen.station.map(i64::from))
+    .bind(&seen.observatory)
+    .bind(seen.time)
+    .bind(seen.time)
+    .execute(pool)
+    .await?;
+    Ok(())
+}
+
+#[derive(sqlx::FromRow)]
+struct InstrumentRow {
+    model: String,
+    serial_number: i64,
+    station: Option<i64>,
+    observatory: Option<String>,
+    first_seen: DateTime<Utc>,
+    last_seen: DateTime<Utc>,
+}
+
+pub(super) async fn find_instruments(
+    pool: &SqlitePool,
+    query: &InstrumentQuery,
+) -> Result<Vec<InstrumentSummary>, StorageError> {
+    let rows: Vec<InstrumentRow> = sqlx::query_as(
+        "SELECT model, serial_number, station, observatory, first_seen, last_seen \
+         FROM instruments WHERE (?1 IS NULL OR serial_number = ?1) \
+         AND (?2 IS NULL OR station = ?2) AND (?3 IS NULL OR observatory = ?3 COLLATE NOCASE) \
+         ORDER BY model, serial_number",
+    )
+    .bind(query.serial_number.map(i64::from))
+    .bind(query.station.map(i64::from))
+    .bind(&query.observatory)
+    .fetch_all(pool)
+    .await?;
+    rows.into_iter()
+        .map(|r| {
+            let key = format!("{} #{}", r.model, r.serial_number);
+            Ok(InstrumentSummary {
+                serial_number: u32::try_from(r.serial_number)
+                    .map_err(|_| corrupt_instrument(&key))?,
+                station: r
+                    .station
+                    .map(u8::try_from)
+                    .transpose()
+                    .map_err(|_| corrupt_instrument(&key))?,
+                model: r.model,
+                observatory: r.observatory,
+                source: RecordSource::Local,
+                first_seen: r.first_seen,
+                last_seen: r.last_seen,
+            })
+        })
+        .collect()
+}
+
+fn corrupt_instrument(key: &str) -> StorageError {
+    StorageError::Corrupt {
+        table: "instruments",
+        key: key.to_string(),
+        detail: "serial number or station out of range".into(),
+    }
+}
+
+/// Saves a set; `false` when a set with that id was already there (nothing changed).
+pub(super) async fn save_set(
+    pool: &SqlitePool,
+    set: &NewCoefficientSet,
+) -> Result<bool, StorageError> {
+    // The .def writer refuses NaN/infinity, which JSON could not hold either.
+    let def_text = write_def(&set.coefficients)?;
+    let coefficients_json = serde_json::to_string(&set.coefficients)?;
+    let result = sqlx::query(
+        "INSERT INTO coefficient_sets (uuid, model, serial_number, time, kind, observatory, \
+         user_name, calibration_id, note, coefficients_json, def_text) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (uuid) DO NOTHING",
+    )
+    .bind(&set.id)
+    .bind(&set.model)
+    .bind(i64::from(set.serial_number))
+    .bind(set.time)
+    .bind(set.kind.as_str())
+    .bind(&set.observatory)
+    .bind(&set.user)
+    .bind(set.session)
+    .bind(&set.note)
+    .bind(coefficients_json)
+    .bind(def_text)
+    .execute(pool)
+    .await?;
+    Ok(result.rows_affected() > 0)
+}
+
+#[derive(sqlx::FromRow)]
+struct SetRow {
+    uuid: String,
+    time: DateTime<Utc>,
+    kind: String,
+    observatory: Option<String>,
+    user_name: String,
+    calibration_id: Option<i64>,
+    note: Option<String>,
+    coefficients_json: String,
+}
+
+pub(super) async fn sets_of(
+    pool: &SqlitePool,
+    model: &str,
+    serial_number: u32,
+) -> Result<Vec<CoefficientSetView>, StorageError> {
+    let rows: Vec<SetRow> = sqlx::query_as(
+        "SELECT uuid, time, kind, observatory, user_name, calibration_id, note, coefficients_json \
+         FROM coefficient_sets WHERE model = ? AND serial_number = ? ORDER BY seq",
+    )
+    .bind(model)
+    .bind(i64::from(serial_number))
+    .fetch_all(pool)
+    .await?;
+    rows.into_iter()
+        .map(|row| {
+            let corrupt = |detail: String| StorageError::Corrupt {
+                table: "coefficient_sets",
+                key: row.uuid.clone(),
+                detail,
+            };
+            let kind = CoefficientSetKind::parse(&row.kind)
+                .ok_or_else(|| corrupt(format!("kind {:?}", row.kind)))?;
+            let coefficients: Coefficients = serde_json::from_str(&row.coefficients_json)
+                .map_err(|e| corrupt(format!("coefficients JSON: {e}")))?;
+            Ok(CoefficientSetView {
+                id: row.uuid.clone(),
+                time: row.time,
+                kind,
+                observatory: row.observatory,
+                user: row.user_name,
+                session: row.calibration_id,
+                coefficients,
+                note: row.note,
+                source: RecordSource::Local,
+            })
+        })
+        .collect()
+}
+
+pub(super) async fn calibrations_of(
+    pool: &SqlitePool,
+    serial_number: u32,
+) -> Result<Vec<(i64, CalibrationRecord)>, StorageError> {
+    let rows: Vec<(i64, String)> = sqlx::query_as(
+        "SELECT id, record_json FROM calibrations WHERE serial_number = ? ORDER BY id",
+    )
+    .bind(i64::from(serial_number))
+    .fetch_all(pool)
+    .await?;
+    rows.into_iter()
+        .map(|(id, json)| {
+            serde_json::from_str(&json)
+                .map(|record| (id, record))
+                .map_err(|e| StorageError::Corrupt {
+                    table: "calibrations",
+                    key: id.to_string(),
+                    detail: format!("record JSON: {e}"),
+                })
+        })
+        .collect()
+}
