@@ -43,39 +43,48 @@ impl ApiClient {
         }
     }
 
-    pub async fn get(&self, path: &str) -> (u16, Value) {
-        let response = self
-            .http
-            .get(format!("{}{path}", self.base_url))
+    /// Sends `request` and answers its status and body text.
+    async fn send(&self, request: reqwest::RequestBuilder, what: &str) -> (u16, String) {
+        let response = request
             .send()
             .await
-            .expect("GET");
-        let status = response.status().as_u16();
-        (status, response.json().await.unwrap_or(Value::Null))
-    }
-
-    /// GET of a text answer (a converted IAGA-2002 day).
-    pub async fn get_text(&self, path: &str) -> (u16, String) {
-        let response = self
-            .http
-            .get(format!("{}{path}", self.base_url))
-            .send()
-            .await
-            .expect("GET");
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
         let status = response.status().as_u16();
         (status, response.text().await.unwrap_or_default())
     }
 
+    fn json(answer: (u16, String)) -> (u16, Value) {
+        (
+            answer.0,
+            serde_json::from_str(&answer.1).unwrap_or(Value::Null),
+        )
+    }
+
+    fn at(&self, path: &str) -> String {
+        format!("{}{path}", self.base_url)
+    }
+
+    pub async fn get(&self, path: &str) -> (u16, Value) {
+        Self::json(self.get_text(path).await)
+    }
+
+    /// GET of a text answer (a converted IAGA-2002 day, a certificate).
+    pub async fn get_text(&self, path: &str) -> (u16, String) {
+        self.send(self.http.get(self.at(path)), "GET").await
+    }
+
     pub async fn post(&self, path: &str, body: Value) -> (u16, Value) {
-        let response = self
-            .http
-            .post(format!("{}{path}", self.base_url))
-            .json(&body)
-            .send()
-            .await
-            .expect("POST");
-        let status = response.status().as_u16();
-        (status, response.json().await.unwrap_or(Value::Null))
+        Self::json(
+            self.send(self.http.post(self.at(path)).json(&body), "POST")
+                .await,
+        )
+    }
+
+    pub async fn put(&self, path: &str, body: Value) -> (u16, Value) {
+        Self::json(
+            self.send(self.http.put(self.at(path)).json(&body), "PUT")
+                .await,
+        )
     }
 
     /// Sends an instrument command; panics unless it succeeded.

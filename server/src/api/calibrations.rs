@@ -59,17 +59,23 @@ async fn list(
     Ok(Json(
         sessions
             .into_iter()
-            .map(|(id, r)| CalibrationSummary {
-                id,
-                status: r.status,
-                step: r.procedure.current_step_id(),
-                instrument: r.instrument,
-                operator: r.operator,
-                started: r.started,
-                finished: r.finished,
-            })
+            .map(|(id, r)| summary_of(id, r))
             .collect(),
     ))
+}
+
+/// The list's view of a stored session.
+pub fn summary_of(id: i64, r: crate::storage::CalibrationRecord) -> CalibrationSummary {
+    CalibrationSummary {
+        id,
+        status: r.status,
+        step: r.procedure.current_step_id(),
+        instrument: r.instrument,
+        operator: r.operator,
+        started: r.started,
+        finished: r.finished,
+        observatory: r.observatory,
+    }
 }
 
 async fn one(

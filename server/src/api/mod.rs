@@ -10,6 +10,7 @@ pub mod auth;
 pub mod calibrations;
 pub mod control;
 pub mod health;
+pub mod history;
 pub mod json;
 pub mod users;
 
@@ -29,6 +30,7 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(reference::router())
         .merge(instrument::router())
         .merge(calibrations::router())
+        .merge(history::router())
         .merge(recordings::router())
         .fallback(crate::error::api_not_found)
 }

@@ -302,5 +302,6 @@ pub fn view_of(
         restore_dac: record.restore_dac,
         events: entries.to_vec(),
         events_total: entries.len(),
+        observatory: record.observatory.clone(),
     }
 }

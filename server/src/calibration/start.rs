@@ -125,6 +125,11 @@ pub async fn start(
         expected_dac: None,
         pending: None,
         observatory: state.history.observatory().map(|o| o.code),
+        reference_instrument: state
+            .reference
+            .recent(1)
+            .first()
+            .map(|r| reference_name(r.source)),
     };
     let id = match state.storage.create_calibration(&record).await {
         Ok(id) => id,
@@ -174,4 +179,16 @@ mod tests {
         let err = tolerances_from(wrong.as_object()).expect_err("wrong type");
         assert!(err.to_string().contains("invalid tolerances"), "{err}");
     }
+}
+
+/// The reference magnetometer in words, for the session record and its certificate.
+fn reference_name(source: taratura_shared::api::ReferenceSource) -> String {
+    use taratura_shared::api::ReferenceSource;
+    match source {
+        ReferenceSource::Gsm90 => "GEM GSM-90 Overhauser (serial line)",
+        ReferenceSource::Gsm19 => "GEM GSM-19 Overhauser (serial line)",
+        ReferenceSource::Iaga => "total field F of an uploaded IAGA-2002 file",
+        ReferenceSource::Manual => "readings typed in by the operator",
+    }
+    .to_string()
 }

@@ -6,6 +6,8 @@
 //! Recording never undoes what happened on the instrument: a database error while recording
 //! is logged and reported in the server log, the write it follows stays done.
 
+pub mod certificate;
+
 use std::sync::{Mutex, RwLock};
 
 use chrono::Utc;

@@ -38,6 +38,9 @@ pub struct CalibrationRecord {
     /// The IAGA code of the observatory the session ran at, when the server knew it.
     #[serde(default)]
     pub observatory: Option<String>,
+    /// The reference magnetometer the server was reading when the session started.
+    #[serde(default)]
+    pub reference_instrument: Option<String>,
 }
 
 /// A long action in progress, as stored.

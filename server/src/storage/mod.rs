@@ -16,7 +16,7 @@ mod types;
 pub mod validate;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;

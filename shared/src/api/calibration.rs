@@ -235,6 +235,9 @@ pub struct CalibrationView {
     /// How many entries the history has in all.
     #[serde(default)]
     pub events_total: usize,
+    /// The IAGA code of the observatory it ran at, when known.
+    #[serde(default)]
+    pub observatory: Option<String>,
 }
 
 /// History entries in a live `calibration` message.
@@ -251,6 +254,9 @@ pub struct CalibrationSummary {
     pub finished: Option<DateTime<Utc>>,
     /// The step it is at (or ended at).
     pub step: StepId,
+    /// The IAGA code of the observatory it ran at, when known.
+    #[serde(default)]
+    pub observatory: Option<String>,
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 
 use leptos::prelude::*;
 use leptos::task::spawn_local;
-use taratura_shared::api::{CommandOutcome, CommandRequest, InstrumentCommand};
+use taratura_shared::api::{CommandOutcome, CommandRequest, InstrumentCommand, WriteOrigin};
 use taratura_shared::coefficients::Coefficients;
 
 use super::editor::{Origin, as_stored, relative_text, show_value};
@@ -58,6 +58,7 @@ pub fn WriteDialog(
             command: InstrumentCommand::WriteCoefficients {
                 coefficients: p.coefficients,
                 allow_large_change,
+                origin: Some(write_origin(&p.origin)),
             },
             note: Some(origin_note(&p.origin)),
         };
@@ -183,6 +184,18 @@ fn origin_text(origin: &Origin) -> String {
 
 /// The audit trail's note: where the written set came from (kept in English, like the rest of
 /// the audit trail).
+/// What the instrument's history records the written set as.
+fn write_origin(origin: &Origin) -> WriteOrigin {
+    match origin {
+        Origin::File(name) => WriteOrigin::Import {
+            file: Some(name.clone()),
+        },
+        Origin::Snapshot(id) => WriteOrigin::Restore { backup: *id },
+        // The instrument's own set written back, or a set edited here: typed by a person.
+        Origin::Instrument | Origin::Edited => WriteOrigin::Edit,
+    }
+}
+
 fn origin_note(origin: &Origin) -> String {
     match origin {
         Origin::Instrument => "Coefficients page: the instrument's own set".into(),

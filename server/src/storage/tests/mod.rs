@@ -469,7 +469,7 @@ async fn open_names_a_folder_it_cannot_create() {
     assert!(err.to_string().contains("plain-file"), "{err}");
 }
 
-pub(super) fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
+pub(crate) fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord {
     use taratura_shared::api::{CalibrationStatus, InstrumentIdentity};
     use taratura_shared::procedure::{PerAxis, Procedure, ProcedureConfig};
     let before = Coefficients::seed_example();
@@ -497,6 +497,7 @@ pub(super) fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord 
         expected_dac: None,
         pending: None,
         observatory: Some("LAQ".into()),
+        reference_instrument: Some("GEM GSM-90 Overhauser (serial)".into()),
     }
 }
 

@@ -1,0 +1,233 @@
+//! An instrument's history (a contract: the archive and scripts call these). Every logged-in
+//! user may read it; setting the server's observatory is an operator's.
+//!
+//! - `GET /api/instruments?serial=…&station=…&observatory=…` — the instruments known, each
+//!   `{"model", "serial_number", "station", "observatory", "source", "first_seen", "last_seen"}`;
+//! - `GET /api/instruments/{serial}/coefficients` — its coefficient sets, oldest first:
+//!   `{"id", "time", "kind", "observatory", "user", "session", "coefficients", "note", "source"}`;
+//! - `GET /api/instruments/{serial}/calibrations` — its sessions, oldest first (the list's
+//!   summaries);
+//! - `GET /api/calibrations/{id}/export` — a session whole, as JSON: its record (with the
+//!   procedure and every measurement, enough to recompute it with the shared core) and its
+//!   history entries;
+//! - `GET /api/calibrations/{id}/certificate` — the printable calibration certificate (HTML);
+//! - `GET /api/observatory` — `{"own": …, "known": […]}`; `PUT /api/observatory` — sets this
+//!   server's observatory (operators), audited.
+
+use std::sync::Arc;
+
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Path, Query, State};
+use axum::response::Html;
+use axum::routing::get;
+use axum::{Json, Router};
+use chrono::Utc;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use taratura_shared::api::{
+    CalibrationEventView, CalibrationSummary, CoefficientSetView, InstrumentSummary, LEMI025,
+    Observatory,
+};
+
+use super::calibrations::summary_of;
+use super::json::ApiJson;
+use crate::AppState;
+use crate::auth::{CurrentUser, Operator};
+use crate::error::ApiError;
+use crate::storage::{CalibrationRecord, InstrumentQuery, NewAuditEntry};
+
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new()
+        .route("/instruments", get(instruments))
+        .route("/instruments/{serial}/coefficients", get(coefficient_sets))
+        .route("/instruments/{serial}/calibrations", get(calibrations))
+        .route("/calibrations/{id}/export", get(export))
+        .route("/calibrations/{id}/certificate", get(certificate))
+        .route("/observatory", get(observatory).put(set_observatory))
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InstrumentFilter {
+    serial: Option<u32>,
+    station: Option<u8>,
+    observatory: Option<String>,
+}
+
+async fn instruments(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    query: Result<Query<InstrumentFilter>, QueryRejection>,
+) -> Result<Json<Vec<InstrumentSummary>>, ApiError> {
+    let Query(filter) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let query = InstrumentQuery {
+        serial_number: filter.serial,
+        station: filter.station,
+        observatory: filter
+            .observatory
+            .map(|o| o.trim().to_ascii_uppercase())
+            .filter(|o| !o.is_empty()),
+    };
+    Ok(Json(state.storage.find_instruments(&query).await?))
+}
+
+/// The serial number of the path, or a 400 that says what a serial number is.
+fn serial_of(text: &str) -> Result<u32, ApiError> {
+    text.trim().parse::<u32>().map_err(|_| {
+        ApiError::BadRequest(format!(
+            "{text:?} is not a serial number: the LEMI-025's is a whole number (0 … 255)"
+        ))
+    })
+}
+
+async fn coefficient_sets(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    Path(serial): Path<String>,
+) -> Result<Json<Vec<CoefficientSetView>>, ApiError> {
+    let serial = serial_of(&serial)?;
+    let mut sets = state.storage.coefficient_sets(LEMI025, serial).await?;
+    // Oldest first by time; sets stored at the same instant keep the order they were stored.
+    sets.sort_by_key(|s| s.time);
+    Ok(Json(sets))
+}
+
+async fn calibrations(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    Path(serial): Path<String>,
+) -> Result<Json<Vec<CalibrationSummary>>, ApiError> {
+    let serial = serial_of(&serial)?;
+    let sessions = state.storage.calibrations_of(serial).await?;
+    Ok(Json(
+        sessions
+            .into_iter()
+            .map(|(id, r)| summary_of(id, r))
+            .collect(),
+    ))
+}
+
+/// A session whole: what `export` answers and the certificate is made from.
+#[derive(Debug, Serialize)]
+struct SessionExport {
+    /// Names this document's layout, for the tools that read it.
+    format: &'static str,
+    id: i64,
+    exported: chrono::DateTime<Utc>,
+    record: CalibrationRecord,
+    entries: Vec<CalibrationEventView>,
+}
+
+async fn stored_session(
+    state: &AppState,
+    id: i64,
+) -> Result<(CalibrationRecord, Vec<CalibrationEventView>), ApiError> {
+    let stored = state
+        .storage
+        .get_calibration(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no calibration session {id}")))?;
+    Ok((stored.record, stored.entries))
+}
+
+async fn export(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    Path(id): Path<i64>,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    let (record, entries) = stored_session(&state, id).await?;
+    let export = SessionExport {
+        format: "taratura-session/1",
+        id,
+        exported: Utc::now(),
+        record,
+        entries,
+    };
+    serde_json::to_value(export)
+        .map(Json)
+        .map_err(|e| ApiError::Internal(e.into()))
+}
+
+async fn certificate(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    Path(id): Path<i64>,
+) -> Result<Html<String>, ApiError> {
+    let (record, _) = stored_session(&state, id).await?;
+    let observatories = state.storage.list_observatories().await?;
+    let observatory = record
+        .observatory
+        .as_ref()
+        .and_then(|code| observatories.iter().find(|o| &o.code == code))
+        .cloned();
+    Ok(Html(crate::history::certificate::render(
+        id,
+        &record,
+        observatory.as_ref(),
+        Utc::now(),
+    )))
+}
+
+async fn observatory(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    let known = state.storage.list_observatories().await?;
+    Ok(Json(
+        json!({"own": state.history.observatory(), "known": known}),
+    ))
+}
+
+async fn set_observatory(
+    State(state): State<Arc<AppState>>,
+    Operator(user): Operator,
+    ApiJson(observatory): ApiJson<Observatory>,
+) -> Result<Json<Observatory>, ApiError> {
+    let observatory = checked(observatory)?;
+    state.storage.set_own_observatory(&observatory).await?;
+    state.history.set_observatory(observatory.clone());
+    state
+        .storage
+        .append_audit(NewAuditEntry {
+            time: Utc::now(),
+            user: user.name.clone(),
+            command: "set_observatory".into(),
+            arguments: serde_json::to_value(&observatory).unwrap_or_default(),
+            outcome: format!("this server is at {}", observatory.code),
+            ok: true,
+        })
+        .await?;
+    Ok(Json(observatory))
+}
+
+/// The observatory as given, or a 400 naming the field at fault.
+fn checked(mut o: Observatory) -> Result<Observatory, ApiError> {
+    o.code = o.code.trim().to_string();
+    o.name = o.name.trim().to_string();
+    if !Observatory::valid_code(&o.code) {
+        return Err(ApiError::BadRequest(format!(
+            "code {:?} is not an IAGA code: three upper-case letters or digits, e.g. LAQ",
+            o.code
+        )));
+    }
+    if o.name.is_empty() {
+        return Err(ApiError::BadRequest(
+            "name: the observatory needs a name".into(),
+        ));
+    }
+    let ranges = [
+        ("latitude", o.latitude, -90.0, 90.0),
+        ("longitude", o.longitude, -180.0, 360.0),
+        ("elevation_m", o.elevation_m, -500.0, 9000.0),
+    ];
+    for (field, value, low, high) in ranges {
+        if let Some(v) = value
+            && !(v.is_finite() && (low..=high).contains(&v))
+        {
+            return Err(ApiError::BadRequest(format!(
+                "{field}: {v} is outside {low} … {high}"
+            )));
+        }
+    }
+    Ok(o)
+}
