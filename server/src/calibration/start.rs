@@ -156,6 +156,18 @@ pub async fn start(
     Ok(session)
 }
 
+/// The reference magnetometer in words, for the session record and its certificate.
+fn reference_name(source: taratura_shared::api::ReferenceSource) -> String {
+    use taratura_shared::api::ReferenceSource;
+    match source {
+        ReferenceSource::Gsm90 => "GEM GSM-90 Overhauser (serial line)",
+        ReferenceSource::Gsm19 => "GEM GSM-19 Overhauser (serial line)",
+        ReferenceSource::Iaga => "total field F of an uploaded IAGA-2002 file",
+        ReferenceSource::Manual => "readings typed in by the operator",
+    }
+    .to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,16 +191,4 @@ mod tests {
         let err = tolerances_from(wrong.as_object()).expect_err("wrong type");
         assert!(err.to_string().contains("invalid tolerances"), "{err}");
     }
-}
-
-/// The reference magnetometer in words, for the session record and its certificate.
-fn reference_name(source: taratura_shared::api::ReferenceSource) -> String {
-    use taratura_shared::api::ReferenceSource;
-    match source {
-        ReferenceSource::Gsm90 => "GEM GSM-90 Overhauser (serial line)",
-        ReferenceSource::Gsm19 => "GEM GSM-19 Overhauser (serial line)",
-        ReferenceSource::Iaga => "total field F of an uploaded IAGA-2002 file",
-        ReferenceSource::Manual => "readings typed in by the operator",
-    }
-    .to_string()
 }

@@ -303,7 +303,10 @@ mod tests {
         assert!(html.contains("K1 &amp; K2 &quot;before&quot;"));
         assert!(html.contains("IN PROGRESS — not a final certificate"));
         assert!(html.contains("No axis was measured."));
-        assert!(html.contains("<th>LAQ</th>") || html.contains("<td>LAQ</td>"), "{html}");
+        assert!(
+            html.contains("<th>LAQ</th>") || html.contains("<td>LAQ</td>"),
+            "{html}"
+        );
         // All 20 coefficients in the .def order, none changed.
         let rows: Vec<usize> = CoefficientKey::ALL
             .iter()
