@@ -24,6 +24,15 @@ pub struct ChartLook<'a> {
     pub max_gap_ms: i64,
 }
 
+/// The colour of an axis' trace, the same on every plot of every page.
+pub fn axis_colour(axis: taratura_shared::Axis) -> RGBColor {
+    match axis {
+        taratura_shared::Axis::X => RGBColor(0xb3, 0x26, 0x1e),
+        taratura_shared::Axis::Y => RGBColor(0x1d, 0x7a, 0x3a),
+        taratura_shared::Axis::Z => RGBColor(0x0f, 0x5f, 0xa8),
+    }
+}
+
 const MARGIN: f64 = 8.0;
 const X_LABELS: f64 = 42.0;
 const Y_LABELS: f64 = 78.0;

@@ -52,6 +52,7 @@ const LANGUAGES: &[(Lang, &[(&str, &str)])] = &[
             ("live", include_str!("../i18n/en/live.json")),
             ("coefficients", include_str!("../i18n/en/coefficients.json")),
             ("compare", include_str!("../i18n/en/compare.json")),
+            ("history", include_str!("../i18n/en/history.json")),
         ],
     ),
     (
@@ -62,6 +63,7 @@ const LANGUAGES: &[(Lang, &[(&str, &str)])] = &[
             ("live", include_str!("../i18n/it/live.json")),
             ("coefficients", include_str!("../i18n/it/coefficients.json")),
             ("compare", include_str!("../i18n/it/compare.json")),
+            ("history", include_str!("../i18n/it/history.json")),
         ],
     ),
 ];

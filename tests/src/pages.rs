@@ -130,3 +130,22 @@ pub async fn canvas_has_colour(
     let n = c.execute(&script, vec![]).await?.as_i64().unwrap_or(-1);
     Ok(n >= i64::from(min_pixels))
 }
+
+/// No element of the page sticks out of its box (clipped or overlapping numbers): every table
+/// cell's content fits its cell, and the page does not scroll sideways.
+pub async fn check_layout(c: &Client) -> anyhow::Result<()> {
+    let report = c
+        .execute(
+            "const bad = [];\
+             document.querySelectorAll('td, th').forEach(e => {\
+               if (e.scrollWidth > e.clientWidth + 1) bad.push(e.textContent.slice(0, 40));\
+             });\
+             if (document.documentElement.scrollWidth > window.innerWidth + 1) bad.push('page scrolls sideways');\
+             return bad;",
+            vec![],
+        )
+        .await?;
+    let bad = report.as_array().cloned().unwrap_or_default();
+    ensure!(bad.is_empty(), "clipped: {bad:?}");
+    Ok(())
+}

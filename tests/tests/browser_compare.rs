@@ -16,7 +16,7 @@ use taratura_shared::comparison::compare_iaga;
 use taratura_shared::iaga::{IagaFile, IagaValue, parse_iaga, write_iaga};
 use taratura_tests::browser::Browser;
 use taratura_tests::pages::{
-    LAPTOP, TABLET, canvas_has_colour, full_page_screenshot, log_in, set_viewport,
+    LAPTOP, TABLET, canvas_has_colour, check_layout, full_page_screenshot, log_in, set_viewport,
 };
 use taratura_tests::server::TaraturaServer;
 
@@ -90,25 +90,6 @@ fn number(text: &str, n: usize) -> Option<f64> {
         .nth(n)?
         .parse()
         .ok()
-}
-
-/// No element of the page sticks out of its box (clipped or overlapping numbers): every table
-/// cell's content fits its cell, and the page does not scroll sideways.
-async fn check_layout(c: &Client) -> anyhow::Result<()> {
-    let report = c
-        .execute(
-            "const bad = [];\
-             document.querySelectorAll('td, th').forEach(e => {\
-               if (e.scrollWidth > e.clientWidth + 1) bad.push(e.textContent.slice(0, 40));\
-             });\
-             if (document.documentElement.scrollWidth > window.innerWidth + 1) bad.push('page scrolls sideways');\
-             return bad;",
-            vec![],
-        )
-        .await?;
-    let bad = report.as_array().cloned().unwrap_or_default();
-    ensure!(bad.is_empty(), "clipped: {bad:?}");
-    Ok(())
 }
 
 #[tokio::test]

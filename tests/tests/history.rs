@@ -64,6 +64,10 @@ async fn an_instruments_sets_sessions_and_certificate() {
     assert_eq!(by_serial.as_array().map(Vec::len), Some(1));
     let (_, elsewhere) = admin.get("/api/instruments?observatory=DUR").await;
     assert_eq!(elsewhere, json!([]));
+    let (_, before) = admin.get("/api/instruments?to=2001-01-01").await;
+    assert_eq!(before, json!([]), "not seen in 2000");
+    let (_, since) = admin.get("/api/instruments?from=2001-01-01").await;
+    assert_eq!(since.as_array().map(Vec::len), Some(1), "{since}");
     let sets = sets_of(&admin, serial).await;
     assert_eq!(sets.len(), 1, "{sets:?}");
     assert_eq!(sets[0]["kind"], "read");
@@ -172,6 +176,7 @@ async fn an_instruments_sets_sessions_and_certificate() {
     for (path, expected) in [
         ("/api/instruments?serial=abc", "serial"),
         ("/api/instruments?colour=red", "colour"),
+        ("/api/instruments?from=yesterday", "from"),
         (
             "/api/instruments/xyz/coefficients",
             "is not a serial number",

@@ -1,7 +1,8 @@
 //! An instrument's history (a contract: the archive and scripts call these). Every logged-in
 //! user may read it; setting the server's observatory is an operator's.
 //!
-//! - `GET /api/instruments?serial=…&station=…&observatory=…` — the instruments known, each
+//! - `GET /api/instruments?serial=…&station=…&observatory=…&from=…&to=…` — the instruments
+//!   known (seen between the UT days `from` and `to`, `YYYY-MM-DD`, when given), each
 //!   `{"model", "serial_number", "station", "observatory", "source", "first_seen", "last_seen"}`;
 //! - `GET /api/instruments/{serial}/coefficients` — its coefficient sets, oldest first:
 //!   `{"id", "time", "kind", "observatory", "user", "session", "coefficients", "note", "source"}`;
@@ -52,6 +53,10 @@ struct InstrumentFilter {
     serial: Option<u32>,
     station: Option<u8>,
     observatory: Option<String>,
+    /// Seen on or after this UT day (`YYYY-MM-DD`).
+    from: Option<chrono::NaiveDate>,
+    /// Seen on or before this UT day.
+    to: Option<chrono::NaiveDate>,
 }
 
 async fn instruments(
@@ -68,7 +73,15 @@ async fn instruments(
             .map(|o| o.trim().to_ascii_uppercase())
             .filter(|o| !o.is_empty()),
     };
-    Ok(Json(state.storage.find_instruments(&query).await?))
+    let mut found = state.storage.find_instruments(&query).await?;
+    // Seen during the days asked for: last seen after the first, first seen before the last.
+    found.retain(|i| {
+        filter
+            .from
+            .is_none_or(|from| i.last_seen.date_naive() >= from)
+            && filter.to.is_none_or(|to| i.first_seen.date_naive() <= to)
+    });
+    Ok(Json(found))
 }
 
 /// The serial number of the path, or a 400 that says what a serial number is.

@@ -125,6 +125,7 @@ pub async fn start(
         expected_dac: None,
         pending: None,
         observatory: state.history.observatory().map(|o| o.code),
+        uuid: Some(uuid::Uuid::new_v4().to_string()),
         reference_instrument: state
             .reference
             .recent(1)

@@ -189,7 +189,7 @@ fn part2(rounds: &[K2Round]) -> Markup {
                     thead { tr {
                         th { "Axis" } th { "Iteration" } th { "DAC0" } th { "DAC+" } th { "DAC−" }
                         th { "B+ (nT)" } th { "B− (nT)" } th { "K plain" } th { "K" } th { "u(K) (ppm)" }
-                        th { "K2 before" } th { "K2 after" } th { "Within" }
+                        th { "K2 before" } th { "K2 after" } th { "Within tolerance" }
                     } }
                     tbody {
                         @for axis in Axis::ALL {

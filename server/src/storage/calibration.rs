@@ -41,6 +41,10 @@ pub struct CalibrationRecord {
     /// The reference magnetometer the server was reading when the session started.
     #[serde(default)]
     pub reference_instrument: Option<String>,
+    /// A UUID: the session keeps one id in every database it reaches (the archive). Sessions
+    /// stored before it existed have none.
+    #[serde(default)]
+    pub uuid: Option<String>,
 }
 
 /// A long action in progress, as stored.

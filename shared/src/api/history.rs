@@ -133,3 +133,74 @@ pub enum WriteOrigin {
     /// A backup written back.
     Restore { backup: i64 },
 }
+
+/// One coefficient over an instrument's sets, in ppm of its value in the first set: the
+/// trend the History page plots. A first value of zero has no relative change: `None`.
+pub fn trend_ppm(
+    sets: &[CoefficientSetView],
+    key: crate::coefficients::CoefficientKey,
+) -> Option<Vec<(DateTime<Utc>, f64)>> {
+    let first = sets.first()?.coefficients.get(key);
+    if first == 0.0 || !first.is_finite() {
+        return None;
+    }
+    Some(
+        sets.iter()
+            .map(|s| {
+                (
+                    s.time,
+                    (s.coefficients.get(key) - first) / first.abs() * 1e6,
+                )
+            })
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coefficients::CoefficientKey;
+
+    fn set(days: i64, k1x: f64) -> CoefficientSetView {
+        let mut coefficients = Coefficients::seed_example();
+        coefficients.k1x = k1x;
+        CoefficientSetView {
+            id: format!("{days}"),
+            time: DateTime::<Utc>::UNIX_EPOCH + chrono::TimeDelta::days(days),
+            kind: CoefficientSetKind::Calibration,
+            observatory: None,
+            user: "anna".into(),
+            session: None,
+            coefficients,
+            note: None,
+            source: RecordSource::Local,
+        }
+    }
+
+    #[test]
+    fn the_trend_is_in_ppm_of_the_first_set() {
+        let sets = [set(0, -2.0), set(365, -2.001), set(730, -1.999)];
+        let trend = trend_ppm(&sets, CoefficientKey::K1x).expect("a trend");
+        let ppm: Vec<f64> = trend.iter().map(|(_, p)| (p * 1e3).round() / 1e3).collect();
+        assert_eq!(ppm, [0.0, -500.0, 500.0]);
+        assert_eq!(trend[1].0, sets[1].time);
+        assert_eq!(trend_ppm(&[], CoefficientKey::K1x), None);
+        assert_eq!(trend_ppm(&[set(0, 0.0)], CoefficientKey::K1x), None);
+    }
+
+    #[test]
+    fn kinds_and_origins_keep_their_json_names() {
+        let json = serde_json::to_string(&CoefficientSetKind::Restore).expect("json");
+        assert_eq!(json, "\"restore\"");
+        let origin: WriteOrigin =
+            serde_json::from_str(r#"{"kind": "restore", "backup": 4}"#).expect("origin");
+        assert_eq!(origin, WriteOrigin::Restore { backup: 4 });
+        assert!(serde_json::from_str::<WriteOrigin>(r#"{"kind": "magic"}"#).is_err());
+        for kind in ["read", "import", "calibration", "restore"] {
+            assert_eq!(
+                CoefficientSetKind::parse(kind).map(|k| k.as_str()),
+                Some(kind)
+            );
+        }
+    }
+}

@@ -2,10 +2,9 @@
 //! and the server's own notes (DACs set, restarts, writes).
 
 use leptos::prelude::*;
-use taratura_shared::api::CalibrationEventView;
+use taratura_shared::api::{CalibrationEventView, CalibrationView};
 use taratura_shared::procedure::{Event, Outcome};
 
-use super::session::Session;
 use super::steps::short_name;
 use crate::i18n::{t, tf};
 
@@ -39,12 +38,15 @@ fn describe(entry: &CalibrationEventView) -> String {
         .join(" — ")
 }
 
-/// The collapsible history. Reads the session from context.
+/// The collapsible history of a session.
 #[component]
-pub fn History() -> impl IntoView {
-    let session = Session::use_context();
+pub fn SessionHistory(
+    /// The session shown (the wizard's, or one from the history).
+    #[prop(into)]
+    view: Signal<Option<CalibrationView>>,
+) -> impl IntoView {
     let entries = Memo::new(move |_| {
-        session.view.with(|v| {
+        view.with(|v| {
             v.as_ref()
                 .map(|v| {
                     v.events

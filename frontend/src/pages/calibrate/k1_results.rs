@@ -4,11 +4,11 @@
 
 use leptos::prelude::*;
 use taratura_shared::Axis;
+use taratura_shared::api::CalibrationView;
 use taratura_shared::math::k1::{K1Correction, K1Result};
 use taratura_shared::procedure::Position;
 
 use super::records::{NulledPosition, nulled};
-use super::session::Session;
 use crate::i18n::{t, tf};
 
 /// What one axis' card shows.
@@ -52,12 +52,15 @@ fn delta_f(r: &K1Result) -> Option<f64> {
     })
 }
 
-/// Part 1 results of every axis computed so far. Reads the session from context.
+/// Part 1 results of every axis computed so far.
 #[component]
-pub fn K1Results() -> impl IntoView {
-    let session = Session::use_context();
+pub fn K1Results(
+    /// The session shown (the wizard's, or one from the history).
+    #[prop(into)]
+    view: Signal<Option<CalibrationView>>,
+) -> impl IntoView {
     let cards = Memo::new(move |_| {
-        session.view.with(|v| {
+        view.with(|v| {
             let Some(v) = v else { return Vec::new() };
             Axis::ALL
                 .into_iter()
@@ -76,13 +79,13 @@ pub fn K1Results() -> impl IntoView {
     });
     // Open while part 1 runs and at the end; folded away in part 2, where K2 matters.
     let open = move || {
-        session.step.with(|s| {
-            s.is_none_or(|s| {
+        view.with(|v| {
+            v.as_ref().is_none_or(|v| {
                 !matches!(
-                    s.part(),
+                    v.step.id.part(),
                     taratura_shared::procedure::Part::K2
                         | taratura_shared::procedure::Part::Comparison
-                )
+                ) || v.status != taratura_shared::api::CalibrationStatus::Active
             })
         })
     };

@@ -3,10 +3,10 @@
 
 use leptos::prelude::*;
 use taratura_shared::Axis;
+use taratura_shared::api::CalibrationView;
 use taratura_shared::math::k2::K2Iteration;
 
 use super::k2_plot::K2Plot;
-use super::session::Session;
 use super::write_diff::coefficient_text;
 use crate::i18n::{t, tf};
 
@@ -15,12 +15,15 @@ fn ppm(k: f64) -> f64 {
     (k - 1.0) * 1e6
 }
 
-/// Part 2 results of every axis measured so far. Reads the session from context.
+/// Part 2 results of every axis measured so far.
 #[component]
-pub fn K2Results() -> impl IntoView {
-    let session = Session::use_context();
+pub fn K2Results(
+    /// The session shown (the wizard's, or one from the history).
+    #[prop(into)]
+    view: Signal<Option<CalibrationView>>,
+) -> impl IntoView {
     let axes = Memo::new(move |_| {
-        session.view.with(|v| {
+        view.with(|v| {
             let Some(v) = v else { return Vec::new() };
             Axis::ALL
                 .into_iter()

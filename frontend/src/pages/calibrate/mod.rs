@@ -13,6 +13,13 @@ mod history;
 mod k1_results;
 mod k2_plot;
 mod k2_results;
+
+/// The wizard's result panels, shown again for a finished session on the History page.
+pub(crate) mod results {
+    pub(crate) use super::history::SessionHistory;
+    pub(crate) use super::k1_results::K1Results;
+    pub(crate) use super::k2_results::K2Results;
+}
 mod live_checks;
 mod records;
 mod session;
@@ -26,7 +33,7 @@ use leptos::prelude::*;
 
 use crate::i18n::{t, tf};
 use crate::live::{FeedState, LiveFeed};
-use history::History;
+use history::SessionHistory;
 use k1_results::K1Results;
 use k2_results::K2Results;
 use session::Session;
@@ -124,9 +131,9 @@ fn Wizard() -> impl IntoView {
             <p class="session-head" id="session-head">{head}</p>
             {move || note().map(|n| view! { <p class="session-note muted">{n}</p> })}
             {move || session.step.get().map(|id| view! { <StepScreen id=id /> })}
-            <K1Results />
-            <K2Results />
-            <History />
+            <K1Results view=session.view />
+            <K2Results view=session.view />
+            <SessionHistory view=session.view />
         </div>
     }
 }

@@ -4,25 +4,16 @@
 
 use leptos::html::Canvas;
 use leptos::prelude::*;
-use plotters::style::RGBColor;
 use taratura_shared::Axis;
 use taratura_shared::plot::{ColumnCache, Envelope, SampleHistory};
 use web_sys::HtmlCanvasElement;
 
 use super::quantity::Quantity;
 use super::span::Span;
+pub use crate::chart::axis_colour;
 use crate::chart::{ChartLook, draw_envelopes, fit_canvas, plot_columns};
 use crate::i18n::{language, t};
 use crate::live::LiveFeed;
-
-/// The colour of an axis' trace, the same on every plot.
-pub fn axis_colour(axis: Axis) -> RGBColor {
-    match axis {
-        Axis::X => RGBColor(0xb3, 0x26, 0x1e),
-        Axis::Y => RGBColor(0x1d, 0x7a, 0x3a),
-        Axis::Z => RGBColor(0x0f, 0x5f, 0xa8),
-    }
-}
 
 #[component]
 pub fn FieldPlots(span: RwSignal<Span>, quantity: RwSignal<Quantity>) -> impl IntoView {

@@ -497,6 +497,7 @@ pub(crate) fn calibration(serial: u8, seconds: i64) -> super::CalibrationRecord 
         expected_dac: None,
         pending: None,
         observatory: Some("LAQ".into()),
+        uuid: Some("5e55e55e-0000-4000-8000-000000000001".into()),
         reference_instrument: Some("GEM GSM-90 Overhauser (serial)".into()),
     }
 }
