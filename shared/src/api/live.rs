@@ -25,6 +25,46 @@ pub enum LiveMessage {
     Lagged { missed: u64 },
 }
 
+impl LiveMessage {
+    /// Decodes one message of the stream: the same result as
+    /// `serde_json::from_str::<LiveMessage>`, and the same errors for text that is not one.
+    ///
+    /// The derived decoder of an internally tagged enum buffers the whole object in serde's
+    /// private `Content` tree and decodes every payload type a second time from that buffer;
+    /// in the browser that doubled the decoders of everything a message can carry (the whole
+    /// calibration view included). Here the tag is read first and the payload is decoded
+    /// straight from the text, by the decoders the other JSON answers use already (the
+    /// payload types ignore the `type` field like any unknown one).
+    pub fn from_json(text: &str) -> serde_json::Result<LiveMessage> {
+        #[derive(Deserialize)]
+        struct Tag {
+            #[serde(rename = "type")]
+            kind: String,
+        }
+        #[derive(Deserialize)]
+        struct Lagged {
+            missed: u64,
+        }
+        let Tag { kind } = serde_json::from_str(text)?;
+        Ok(match kind.as_str() {
+            "frame" => LiveMessage::Frame(serde_json::from_str(text)?),
+            "reference" => LiveMessage::Reference(serde_json::from_str(text)?),
+            "status" => LiveMessage::Status(serde_json::from_str(text)?),
+            "calibration" => LiveMessage::Calibration(serde_json::from_str(text)?),
+            "lagged" => {
+                let Lagged { missed } = serde_json::from_str(text)?;
+                LiveMessage::Lagged { missed }
+            }
+            other => {
+                return Err(serde::de::Error::unknown_variant(
+                    other,
+                    &["frame", "reference", "status", "calibration", "lagged"],
+                ));
+            }
+        })
+    }
+}
+
 /// One 10 Hz sample in physical units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LiveSample {
@@ -183,6 +223,53 @@ mod tests {
         assert!((live.supply_v - 12.3).abs() < 1e-12);
         assert!((live.temp_sensor_c - 21.5).abs() < 1e-12);
         assert_eq!(live.counters.resyncs, 1);
+    }
+
+    /// `from_json` decodes exactly what the derived decoder does, variant by variant.
+    #[test]
+    fn from_json_agrees_with_the_derived_decoder() {
+        let stats = DecoderStats {
+            frames: 5,
+            skipped_bytes: 3,
+            resyncs: 1,
+            checksum_mismatches: 0,
+        };
+        let received = DateTime::from_timestamp(1_797_000_000, 123_456_789).expect("time");
+        let live = LiveFrame::from_frame(&frame(), TimeDelta::milliseconds(300), received, &stats)
+            .expect("calendar time");
+        let messages = [
+            LiveMessage::Frame(live),
+            LiveMessage::Reference(ReferenceReading {
+                time: received,
+                f_nt: 47_123.456_789_012_34,
+                quality: Some(99),
+                source: ReferenceSource::Gsm90,
+            }),
+            LiveMessage::Reference(ReferenceReading {
+                time: received,
+                f_nt: 0.1 + 0.2,
+                quality: None,
+                source: ReferenceSource::Manual,
+            }),
+            LiveMessage::Status(Box::new(InstrumentStatus::new("/dev/ttyUSB0"))),
+            LiveMessage::Lagged { missed: 4 },
+        ];
+        for message in messages {
+            let text = serde_json::to_string(&message).expect("json");
+            let derived: LiveMessage = serde_json::from_str(&text).expect("derived");
+            assert_eq!(LiveMessage::from_json(&text).expect("from_json"), derived);
+            assert_eq!(derived, message);
+        }
+        for bad in [
+            r#"{"type":"nonsense"}"#,
+            r#"{"missed":4}"#,
+            r#"{"type":"lagged"}"#,
+            r#"{"type":"reference","f_nt":"x"}"#,
+            "not json",
+        ] {
+            assert!(serde_json::from_str::<LiveMessage>(bad).is_err(), "{bad}");
+            assert!(LiveMessage::from_json(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]
