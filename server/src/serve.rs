@@ -1,7 +1,6 @@
 //! `taratura serve`: opens the database, the instrument link (a serial port or the built-in
 //! simulator), the reference magnetometer and the recorder, and serves HTTP until Ctrl-C.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Context;
@@ -17,7 +16,8 @@ use crate::instrument::{SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
 use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_serial};
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
-use crate::storage::{DATABASE_FILE, SqliteStorage, Storage};
+use crate::storage::connect::DatabaseUrl;
+use crate::storage::{DATABASE_FILE, Storage};
 use crate::{AppState, app, bridge};
 
 /// The simulator's saved world, in `<data-dir>/simulator/`.
@@ -34,9 +34,21 @@ pub fn init_logging() {
 }
 
 pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
-    let storage = open_storage(&args.data_dir).await?;
+    if args.archive && !args.listen.ip().is_loopback() {
+        anyhow::bail!(
+            "--archive listens on loopback only in this version ({} is not): the archive answers \
+             only over TLS or on loopback; put a TLS proxy in front of it",
+            args.listen
+        );
+    }
+    let storage = open_storage(&args).await?;
     let mut state = AppState::build(args.ui_dir.clone(), storage);
     state.allowed_origins = args.allowed_origins.clone();
+    if let (Some(url), Some(token_file)) = (&args.archive_url, &args.archive_token_file) {
+        let link = crate::archive::ArchiveLink::new(url, token_file, args.archive_ca.as_deref())?;
+        tracing::info!(archive = %link.url, "pushing the history to the archive");
+        state.archive = Some(link);
+    }
 
     let mut router_extra = None;
     // Kept alive for as long as the server runs: dropping it stops the simulation.
@@ -104,7 +116,15 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         }
     }
     spawn_control_watch(state.clone());
+    crate::archive::outbox::spawn(state.clone());
     let mut router = app(state.clone());
+    if args.archive {
+        tracing::info!("this server is an archive: observatories push at /api/archive/items");
+        router = router.nest(
+            "/api",
+            crate::archive::ingest::router().with_state(state.clone()),
+        );
+    }
     if let Some(extra) = router_extra {
         // Looking at the simulation needs a login; moving the virtual sensor is the operator's.
         let guarded = extra.layer(axum::middleware::from_fn_with_state(
@@ -268,14 +288,17 @@ async fn own_observatory(
     Ok(Some(observatory))
 }
 
-/// The database `<data_dir>/taratura.sqlite`; on first start prints the generated operator
-/// password once on stdout.
-async fn open_storage(data_dir: &Path) -> anyhow::Result<Arc<dyn Storage>> {
-    let path = data_dir.join(DATABASE_FILE);
-    let storage = SqliteStorage::open(&path).await?;
-    tracing::info!(database = %path.display(), "storage open");
-    if let Some((name, password)) = ensure_first_operator(&storage).await? {
+/// The database `--database` names, else `<data_dir>/taratura.sqlite`; on first start prints
+/// the generated operator password once on stdout.
+async fn open_storage(args: &ServeArgs) -> anyhow::Result<Arc<dyn Storage>> {
+    let url = args
+        .database
+        .clone()
+        .unwrap_or_else(|| DatabaseUrl::Sqlite(args.data_dir.join(DATABASE_FILE)));
+    let storage = crate::storage::connect::open(&url).await?;
+    tracing::info!(database = ?url, "storage open");
+    if let Some((name, password)) = ensure_first_operator(storage.as_ref()).await? {
         println!("{}", first_operator_notice(&name, &password));
     }
-    Ok(Arc::new(storage))
+    Ok(storage)
 }

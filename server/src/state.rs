@@ -46,6 +46,8 @@ pub struct AppState {
     pub calibrations: crate::calibration::Calibrations,
     /// This server's observatory and the instrument's identity, for its history.
     pub history: crate::history::History,
+    /// The shared archive this server pushes its history to, if any.
+    pub archive: Option<crate::archive::ArchiveLink>,
 }
 
 impl AppState {
@@ -70,6 +72,7 @@ impl AppState {
             recordings_dir: None,
             calibrations: Default::default(),
             history: Default::default(),
+            archive: None,
         }
     }
 

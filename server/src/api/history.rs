@@ -13,7 +13,9 @@
 //!   history entries;
 //! - `GET /api/calibrations/{id}/certificate` — the printable calibration certificate (HTML);
 //! - `GET /api/observatory` — `{"own": …, "known": […]}`; `PUT /api/observatory` — sets this
-//!   server's observatory (operators), audited.
+//!   server's observatory (operators), audited;
+//! - `GET /api/archive/status` — `{"configured", "url", "pending", "delivered", "last_error",
+//!   "last_delivery"}`: the outbox to the shared archive.
 
 use std::sync::Arc;
 
@@ -45,6 +47,26 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/calibrations/{id}/export", get(export))
         .route("/calibrations/{id}/certificate", get(certificate))
         .route("/observatory", get(observatory).put(set_observatory))
+        .route("/archive/status", get(archive_status))
+}
+
+/// `GET /api/archive/status`: whether this server pushes to an archive, and its outbox.
+async fn archive_status(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    let Some(link) = &state.archive else {
+        return Ok(Json(json!({"configured": false})));
+    };
+    let outbox = state.storage.outbox_status().await?;
+    Ok(Json(json!({
+        "configured": true,
+        "url": link.url,
+        "pending": outbox.pending,
+        "delivered": outbox.delivered,
+        "last_error": outbox.last_error,
+        "last_delivery": outbox.last_delivery,
+    })))
 }
 
 #[derive(Debug, Deserialize)]

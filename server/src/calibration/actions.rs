@@ -389,6 +389,8 @@ pub fn after_change<'a>(
             },
             _ => {
                 session.state.calibrations.remove(session.id);
+                // Ended: whole, on its way to the archive.
+                crate::archive::outbox::enqueue_session(&session.state, session.id).await;
                 Long::Restore
             }
         };

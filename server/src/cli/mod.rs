@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod archive;
 pub mod convert;
 pub mod decode;
 pub mod def;
@@ -46,6 +47,8 @@ pub enum Command {
     User(user::UserArgs),
     /// Simulated LEMI-025 and GSM-90 on pseudo-terminals, with an HTTP control interface.
     Simulate(simulate::SimulateArgs),
+    /// The shared archive: the observatories' tokens (JSON on stdout).
+    Archive(archive::ArchiveArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into one line on stderr
@@ -62,6 +65,7 @@ pub fn main() -> ExitCode {
         Command::K2(args) => k2::run(args),
         Command::User(args) => user::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Archive(args) => archive::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -72,6 +72,24 @@ pub struct ServeArgs {
     pub observatory_longitude: Option<f64>,
     #[arg(long, requires = "observatory", allow_hyphen_values = true)]
     pub observatory_elevation: Option<f64>,
+    /// The database: `sqlite:PATH` or `postgres://…` (the shared archive's); by default
+    /// `taratura.sqlite` in `--data-dir`.
+    #[arg(long, value_parser = crate::storage::connect::DatabaseUrl::parse)]
+    pub database: Option<crate::storage::connect::DatabaseUrl>,
+    /// Be the shared archive: take the observatories' pushes at `/api/archive/items` (each
+    /// with its token, `taratura archive token add`). Only on a loopback address in this
+    /// version (put a TLS proxy in front of it to reach it from elsewhere).
+    #[arg(long, conflicts_with_all = ["archive_url", "simulate", "port"])]
+    pub archive: bool,
+    /// The shared archive this server pushes every coefficient set and finished session to.
+    #[arg(long, requires = "archive_token_file")]
+    pub archive_url: Option<String>,
+    /// The file holding this observatory's archive token (one line).
+    #[arg(long, requires = "archive_url")]
+    pub archive_token_file: Option<PathBuf>,
+    /// A CA certificate (PEM) to trust for the archive's https, besides the system's.
+    #[arg(long, requires = "archive_url")]
+    pub archive_ca: Option<PathBuf>,
 }
 
 fn parse_observatory_code(s: &str) -> Result<String, String> {

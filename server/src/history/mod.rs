@@ -11,7 +11,9 @@ pub mod certificate;
 use std::sync::{Mutex, RwLock};
 
 use chrono::Utc;
-use taratura_shared::api::{CoefficientSetKind, LEMI025, Observatory, WriteOrigin};
+use taratura_shared::api::{
+    CoefficientSetKind, CoefficientSetView, LEMI025, Observatory, RecordSource, WriteOrigin,
+};
 use taratura_shared::coefficients::Coefficients;
 
 use crate::AppState;
@@ -182,21 +184,33 @@ async fn try_record_set(
             return Ok(());
         }
     }
-    state
-        .storage
-        .save_coefficient_set(&NewCoefficientSet {
-            id: uuid::Uuid::new_v4().to_string(),
-            model: LEMI025.to_string(),
-            serial_number: serial,
-            time,
-            kind: origin.kind,
-            observatory,
-            user: user.to_string(),
-            session: origin.session,
-            note: origin.note,
-            coefficients: *coefficients,
-        })
-        .await?;
+    let set = NewCoefficientSet {
+        id: uuid::Uuid::new_v4().to_string(),
+        model: LEMI025.to_string(),
+        serial_number: serial,
+        time,
+        kind: origin.kind,
+        observatory,
+        user: user.to_string(),
+        session: origin.session,
+        note: origin.note,
+        coefficients: *coefficients,
+    };
+    if state.storage.save_coefficient_set(&set).await? {
+        let station = instrument.status().station;
+        let view = CoefficientSetView {
+            id: set.id,
+            time: set.time,
+            kind: set.kind,
+            observatory: set.observatory,
+            user: set.user,
+            session: set.session,
+            coefficients: set.coefficients,
+            note: set.note,
+            source: RecordSource::Local,
+        };
+        crate::archive::outbox::enqueue_set(state, LEMI025, serial, station, view).await;
+    }
     Ok(())
 }
 

@@ -41,6 +41,10 @@ pub enum StorageError {
     },
     #[error("{instrument} already has an active calibration: session {id}")]
     ActiveCalibration { instrument: String, id: i64 },
+    #[error("an archive token named '{0}' already exists (revoke it first to issue a new one)")]
+    TokenExists(String),
+    #[error("{0}")]
+    Unsupported(String),
     #[error("no calibration session {0}")]
     UnknownCalibration(i64),
     #[error(transparent)]

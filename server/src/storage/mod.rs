@@ -2,13 +2,15 @@
 //! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] is the implementation.
 
 use async_trait::async_trait;
-use chrono::TimeDelta;
+use chrono::{DateTime, TimeDelta, Utc};
 use taratura_shared::api::{
     AuditEntry, CalibrationEventView, CoefficientSetView, InstrumentSummary, Observatory, Role,
     UserInfo,
 };
 
+mod archive;
 mod calibration;
+pub mod connect;
 mod error;
 mod history;
 pub mod sqlite;
@@ -18,6 +20,7 @@ pub mod validate;
 #[cfg(test)]
 pub(crate) mod tests;
 
+pub use archive::{ArchiveToken, OutboxEntry, OutboxStatus};
 pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;
 pub use history::{InstrumentQuery, InstrumentSighting, NewCoefficientSet};
@@ -144,4 +147,57 @@ pub trait Storage: Send + Sync + 'static {
         model: &str,
         serial_number: u32,
     ) -> Result<Vec<CoefficientSetView>, StorageError>;
+
+    /// Issues an archive token for an observatory (only its SHA-256 is given and kept);
+    /// refuses a name that has one ([`StorageError::TokenExists`]), revoked or not.
+    async fn add_archive_token(
+        &self,
+        name: &str,
+        token_sha256: &str,
+        time: DateTime<Utc>,
+    ) -> Result<(), StorageError>;
+    /// Revokes a name's token; `false` when it had none in force.
+    async fn revoke_archive_token(
+        &self,
+        name: &str,
+        time: DateTime<Utc>,
+    ) -> Result<bool, StorageError>;
+    async fn list_archive_tokens(&self) -> Result<Vec<ArchiveToken>, StorageError>;
+    /// The observatory a token in force belongs to.
+    async fn archive_token_owner(&self, token_sha256: &str)
+    -> Result<Option<String>, StorageError>;
+    /// Keeps a session an observatory pushed (its export, whole); `false` when its UUID is
+    /// already stored (a retried push).
+    async fn save_archived_calibration(
+        &self,
+        uuid: &str,
+        observatory: &str,
+        serial_number: Option<u32>,
+        export_json: &str,
+        received: DateTime<Utc>,
+    ) -> Result<bool, StorageError>;
+    /// The pushed sessions of an instrument, as (observatory, export JSON), oldest first.
+    async fn archived_calibrations_of(
+        &self,
+        serial_number: u32,
+    ) -> Result<Vec<(String, String)>, StorageError>;
+
+    /// Puts an item in the outbox; `false` when one with its UUID is there already.
+    async fn enqueue_outbox(
+        &self,
+        uuid: &str,
+        payload: &str,
+        time: DateTime<Utc>,
+    ) -> Result<bool, StorageError>;
+    /// The oldest undelivered item whose next attempt is due at `now`.
+    async fn next_outbox(&self, now: DateTime<Utc>) -> Result<Option<OutboxEntry>, StorageError>;
+    async fn outbox_delivered(&self, seq: i64, time: DateTime<Utc>) -> Result<(), StorageError>;
+    /// Records a failed attempt and when to try again.
+    async fn outbox_failed(
+        &self,
+        seq: i64,
+        error: &str,
+        next_attempt: DateTime<Utc>,
+    ) -> Result<(), StorageError>;
+    async fn outbox_status(&self) -> Result<OutboxStatus, StorageError>;
 }

@@ -204,3 +204,41 @@ mod tests {
         }
     }
 }
+
+/// What an observatory pushes to the archive (`POST /api/archive/items`, with its archive
+/// token): one coefficient set or one finished session, each by its UUID, so that a retried
+/// push is stored once.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ArchiveItem {
+    /// A coefficient set of an instrument, as the observatory recorded it.
+    CoefficientSet {
+        model: String,
+        serial_number: u32,
+        station: Option<u8>,
+        set: CoefficientSetView,
+    },
+    /// A finished calibration session: its export (`GET /api/calibrations/{id}/export`).
+    Calibration {
+        uuid: String,
+        serial_number: Option<u32>,
+        export: serde_json::Value,
+    },
+}
+
+impl ArchiveItem {
+    /// The UUID the archive keeps it under.
+    pub fn uuid(&self) -> &str {
+        match self {
+            ArchiveItem::CoefficientSet { set, .. } => &set.id,
+            ArchiveItem::Calibration { uuid, .. } => uuid,
+        }
+    }
+}
+
+/// The archive's answer to a push: whether it was new.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArchiveReceipt {
+    /// `false`: the archive had it already (a retried push).
+    pub stored: bool,
+}

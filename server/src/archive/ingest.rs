@@ -1,0 +1,132 @@
+//! The archive's side: `POST /api/archive/items` (a contract), an observatory's pushes.
+//!
+//! `Authorization: Bearer <archive token>`; the body is one [`ArchiveItem`]. The answer is
+//! `{"stored": true}` for a new item and `{"stored": false}` for one already kept (a retried
+//! push), both 200. A token unknown or revoked: 401, and nothing is stored.
+
+use std::sync::Arc;
+
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::routing::post;
+use axum::{Json, Router};
+use chrono::Utc;
+use taratura_shared::api::{ArchiveItem, ArchiveReceipt, Observatory};
+
+use crate::AppState;
+use crate::api::json::ApiJson;
+use crate::auth::token::{is_well_formed, token_hash};
+use crate::error::ApiError;
+use crate::storage::{InstrumentSighting, NewCoefficientSet};
+
+/// The largest push: a session's export with its reference windows.
+const ITEM_LIMIT: usize = 16 * 1024 * 1024;
+
+pub fn router() -> axum::Router<Arc<AppState>> {
+    Router::new().route(
+        "/archive/items",
+        post(receive).layer(axum::extract::DefaultBodyLimit::max(ITEM_LIMIT)),
+    )
+}
+
+/// The observatory whose token is in `headers`, or a 401 that says why.
+async fn observatory_of(state: &AppState, headers: &HeaderMap) -> Result<String, ApiError> {
+    let token = headers
+        .get(axum::http::header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(str::trim)
+        .ok_or_else(|| {
+            ApiError::Unauthorized("an archive push needs `Authorization: Bearer <token>`".into())
+        })?;
+    if !is_well_formed(token) {
+        return Err(ApiError::Unauthorized(
+            "that is not an archive token".into(),
+        ));
+    }
+    state
+        .storage
+        .archive_token_owner(&token_hash(token))
+        .await?
+        .ok_or_else(|| ApiError::Unauthorized("archive token unknown or revoked".into()))
+}
+
+async fn receive(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    ApiJson(item): ApiJson<ArchiveItem>,
+) -> Result<Json<ArchiveReceipt>, ApiError> {
+    let observatory = observatory_of(&state, &headers).await?;
+    let now = Utc::now();
+    let stored = match item {
+        ArchiveItem::CoefficientSet {
+            model,
+            serial_number,
+            station,
+            set,
+        } => {
+            if uuid::Uuid::parse_str(&set.id).is_err() {
+                return Err(ApiError::BadRequest(format!(
+                    "set id {:?} is not a UUID",
+                    set.id
+                )));
+            }
+            let place = set
+                .observatory
+                .clone()
+                .unwrap_or_else(|| observatory.clone());
+            state
+                .storage
+                .upsert_observatory(&Observatory {
+                    code: place.clone(),
+                    name: place.clone(),
+                    latitude: None,
+                    longitude: None,
+                    elevation_m: None,
+                })
+                .await?;
+            state
+                .storage
+                .instrument_seen(&InstrumentSighting {
+                    model: model.clone(),
+                    serial_number,
+                    station,
+                    observatory: Some(place.clone()),
+                    time: set.time,
+                })
+                .await?;
+            state
+                .storage
+                .save_coefficient_set(&NewCoefficientSet {
+                    id: set.id,
+                    model,
+                    serial_number,
+                    time: set.time,
+                    kind: set.kind,
+                    observatory: Some(place),
+                    user: set.user,
+                    session: set.session,
+                    note: set.note,
+                    coefficients: set.coefficients,
+                })
+                .await?
+        }
+        ArchiveItem::Calibration {
+            uuid,
+            serial_number,
+            export,
+        } => {
+            if uuid::Uuid::parse_str(&uuid).is_err() {
+                return Err(ApiError::BadRequest(format!(
+                    "session uuid {uuid:?} is not a UUID"
+                )));
+            }
+            let text = serde_json::to_string(&export).map_err(|e| ApiError::Internal(e.into()))?;
+            state
+                .storage
+                .save_archived_calibration(&uuid, &observatory, serial_number, &text, now)
+                .await?
+        }
+    };
+    Ok(Json(ArchiveReceipt { stored }))
+}
