@@ -11,6 +11,8 @@ use taratura_shared::api::{
 mod calibration;
 mod error;
 mod history;
+mod passwords;
+mod rows;
 pub mod sqlite;
 mod types;
 pub mod validate;

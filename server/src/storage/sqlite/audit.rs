@@ -1,41 +1,10 @@
 //! The `audit_log` table: append-only record of instrument commands.
 
-use chrono::{DateTime, Utc};
 use sqlx::SqlitePool;
 use taratura_shared::api::AuditEntry;
 
+use crate::storage::rows::AuditRow;
 use crate::storage::{NewAuditEntry, StorageError};
-
-#[derive(sqlx::FromRow)]
-struct AuditRow {
-    id: i64,
-    time: DateTime<Utc>,
-    user_name: String,
-    command: String,
-    arguments: String,
-    outcome: String,
-    ok: bool,
-}
-
-impl AuditRow {
-    fn into_entry(self) -> Result<AuditEntry, StorageError> {
-        let arguments =
-            serde_json::from_str(&self.arguments).map_err(|err| StorageError::Corrupt {
-                table: "audit_log",
-                key: self.id.to_string(),
-                detail: format!("arguments are not JSON: {err}"),
-            })?;
-        Ok(AuditEntry {
-            id: self.id,
-            time: self.time,
-            user: self.user_name,
-            command: self.command,
-            arguments,
-            outcome: self.outcome,
-            ok: self.ok,
-        })
-    }
-}
 
 pub(super) async fn append(pool: &SqlitePool, entry: NewAuditEntry) -> Result<i64, StorageError> {
     let arguments = serde_json::to_string(&entry.arguments)?;

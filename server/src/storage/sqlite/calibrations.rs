@@ -4,19 +4,8 @@ use sqlx::SqlitePool;
 use taratura_shared::api::CalibrationEventView;
 
 use crate::storage::error::is_unique_violation;
+use crate::storage::rows::{parse_calibration, parse_calibration_entry};
 use crate::storage::{CalibrationRecord, StorageError, StoredCalibration};
-
-fn corrupt(id: i64, detail: String) -> StorageError {
-    StorageError::Corrupt {
-        table: "calibrations",
-        key: id.to_string(),
-        detail,
-    }
-}
-
-fn parse_record(id: i64, json: &str) -> Result<CalibrationRecord, StorageError> {
-    serde_json::from_str(json).map_err(|err| corrupt(id, format!("record JSON: {err}")))
-}
 
 pub(super) async fn create(
     pool: &SqlitePool,
@@ -127,7 +116,7 @@ pub(super) async fn get(
     let Some(json) = json else {
         return Ok(None);
     };
-    let record = parse_record(id, &json)?;
+    let record = parse_calibration(id, &json)?;
     let rows: Vec<(i64, String)> = sqlx::query_as(
         "SELECT seq, entry_json FROM calibration_entries WHERE calibration_id = ? ORDER BY seq",
     )
@@ -136,10 +125,7 @@ pub(super) async fn get(
     .await?;
     let entries = rows
         .into_iter()
-        .map(|(seq, json)| {
-            serde_json::from_str(&json)
-                .map_err(|err| corrupt(id, format!("entry {seq} JSON: {err}")))
-        })
+        .map(|(seq, json)| parse_calibration_entry(id, seq, &json))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Some(StoredCalibration {
         id,
@@ -158,7 +144,7 @@ pub(super) async fn list(
             .fetch_all(pool)
             .await?;
     rows.into_iter()
-        .map(|(id, json)| Ok((id, parse_record(id, &json)?)))
+        .map(|(id, json)| Ok((id, parse_calibration(id, &json)?)))
         .collect()
 }
 

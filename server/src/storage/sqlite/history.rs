@@ -1,12 +1,10 @@
 //! The `observatories`, `instruments` and `coefficient_sets` tables.
 
-use chrono::{DateTime, Utc};
 use sqlx::SqlitePool;
-use taratura_shared::api::{
-    CoefficientSetKind, CoefficientSetView, InstrumentSummary, Observatory, RecordSource,
-};
-use taratura_shared::coefficients::{Coefficients, write_def};
+use taratura_shared::api::{CoefficientSetView, InstrumentSummary, Observatory};
+use taratura_shared::coefficients::write_def;
 
+use crate::storage::rows::{InstrumentRow, ObservatoryRow, SetRow, parse_calibration};
 use crate::storage::{
     CalibrationRecord, InstrumentQuery, InstrumentSighting, NewCoefficientSet, StorageError,
 };
@@ -67,27 +65,6 @@ async fn upsert<'e>(
     Ok(())
 }
 
-#[derive(sqlx::FromRow)]
-struct ObservatoryRow {
-    code: String,
-    name: String,
-    latitude: Option<f64>,
-    longitude: Option<f64>,
-    elevation_m: Option<f64>,
-}
-
-impl ObservatoryRow {
-    fn into_observatory(self) -> Observatory {
-        Observatory {
-            code: self.code,
-            name: self.name,
-            latitude: self.latitude,
-            longitude: self.longitude,
-            elevation_m: self.elevation_m,
-        }
-    }
-}
-
 pub(super) async fn list_observatories(
     pool: &SqlitePool,
 ) -> Result<Vec<Observatory>, StorageError> {
@@ -126,16 +103,6 @@ pub(super) async fn instrument_seen(
     Ok(())
 }
 
-#[derive(sqlx::FromRow)]
-struct InstrumentRow {
-    model: String,
-    serial_number: i64,
-    station: Option<i64>,
-    observatory: Option<String>,
-    first_seen: DateTime<Utc>,
-    last_seen: DateTime<Utc>,
-}
-
 pub(super) async fn find_instruments(
     pool: &SqlitePool,
     query: &InstrumentQuery,
@@ -151,33 +118,7 @@ pub(super) async fn find_instruments(
     .bind(&query.observatory)
     .fetch_all(pool)
     .await?;
-    rows.into_iter()
-        .map(|r| {
-            let key = format!("{} #{}", r.model, r.serial_number);
-            Ok(InstrumentSummary {
-                serial_number: u32::try_from(r.serial_number)
-                    .map_err(|_| corrupt_instrument(&key))?,
-                station: r
-                    .station
-                    .map(u8::try_from)
-                    .transpose()
-                    .map_err(|_| corrupt_instrument(&key))?,
-                model: r.model,
-                observatory: r.observatory,
-                source: RecordSource::Local,
-                first_seen: r.first_seen,
-                last_seen: r.last_seen,
-            })
-        })
-        .collect()
-}
-
-fn corrupt_instrument(key: &str) -> StorageError {
-    StorageError::Corrupt {
-        table: "instruments",
-        key: key.to_string(),
-        detail: "serial number or station out of range".into(),
-    }
+    rows.into_iter().map(InstrumentRow::into_summary).collect()
 }
 
 /// Saves a set; `false` when a set with that id was already there (nothing changed).
@@ -209,18 +150,6 @@ pub(super) async fn save_set(
     Ok(result.rows_affected() > 0)
 }
 
-#[derive(sqlx::FromRow)]
-struct SetRow {
-    uuid: String,
-    time: DateTime<Utc>,
-    kind: String,
-    observatory: Option<String>,
-    user_name: String,
-    calibration_id: Option<i64>,
-    note: Option<String>,
-    coefficients_json: String,
-}
-
 pub(super) async fn sets_of(
     pool: &SqlitePool,
     model: &str,
@@ -234,30 +163,7 @@ pub(super) async fn sets_of(
     .bind(i64::from(serial_number))
     .fetch_all(pool)
     .await?;
-    rows.into_iter()
-        .map(|row| {
-            let corrupt = |detail: String| StorageError::Corrupt {
-                table: "coefficient_sets",
-                key: row.uuid.clone(),
-                detail,
-            };
-            let kind = CoefficientSetKind::parse(&row.kind)
-                .ok_or_else(|| corrupt(format!("kind {:?}", row.kind)))?;
-            let coefficients: Coefficients = serde_json::from_str(&row.coefficients_json)
-                .map_err(|e| corrupt(format!("coefficients JSON: {e}")))?;
-            Ok(CoefficientSetView {
-                id: row.uuid.clone(),
-                time: row.time,
-                kind,
-                observatory: row.observatory,
-                user: row.user_name,
-                session: row.calibration_id,
-                coefficients,
-                note: row.note,
-                source: RecordSource::Local,
-            })
-        })
-        .collect()
+    rows.into_iter().map(SetRow::into_view).collect()
 }
 
 pub(super) async fn calibrations_of(
@@ -271,14 +177,6 @@ pub(super) async fn calibrations_of(
     .fetch_all(pool)
     .await?;
     rows.into_iter()
-        .map(|(id, json)| {
-            serde_json::from_str(&json)
-                .map(|record| (id, record))
-                .map_err(|e| StorageError::Corrupt {
-                    table: "calibrations",
-                    key: id.to_string(),
-                    detail: format!("record JSON: {e}"),
-                })
-        })
+        .map(|(id, json)| Ok((id, parse_calibration(id, &json)?)))
         .collect()
 }

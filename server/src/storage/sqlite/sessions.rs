@@ -2,10 +2,11 @@
 
 use chrono::{TimeDelta, Utc};
 use sqlx::SqlitePool;
-use taratura_shared::api::{Role, UserInfo};
+use taratura_shared::api::UserInfo;
 
 use crate::auth::token::{is_well_formed, new_session_token, token_hash};
 use crate::storage::StorageError;
+use crate::storage::rows::parse_role;
 
 pub(super) async fn create(
     pool: &SqlitePool,
@@ -57,13 +58,7 @@ pub(super) async fn user_for(
     .fetch_optional(pool)
     .await?;
     row.map(|(name, role)| {
-        let role = role
-            .parse::<Role>()
-            .map_err(|detail| StorageError::Corrupt {
-                table: "users",
-                key: name.clone(),
-                detail,
-            })?;
+        let role = parse_role(&name, &role)?;
         Ok(UserInfo { name, role })
     })
     .transpose()

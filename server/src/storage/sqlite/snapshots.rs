@@ -1,41 +1,10 @@
 //! The `coefficient_snapshots` table: the coefficients as they were before each write.
 
-use chrono::{DateTime, Utc};
 use sqlx::SqlitePool;
-use taratura_shared::coefficients::{Coefficients, write_def};
+use taratura_shared::coefficients::write_def;
 
+use crate::storage::rows::SnapshotRow;
 use crate::storage::{CoefficientSnapshot, NewSnapshot, StorageError};
-
-#[derive(sqlx::FromRow)]
-struct SnapshotRow {
-    id: i64,
-    instrument: String,
-    time: DateTime<Utc>,
-    user_name: String,
-    reason: String,
-    coefficients_json: String,
-    def_text: String,
-}
-
-impl SnapshotRow {
-    fn into_snapshot(self) -> Result<CoefficientSnapshot, StorageError> {
-        let coefficients: Coefficients =
-            serde_json::from_str(&self.coefficients_json).map_err(|err| StorageError::Corrupt {
-                table: "coefficient_snapshots",
-                key: self.id.to_string(),
-                detail: format!("coefficients JSON: {err}"),
-            })?;
-        Ok(CoefficientSnapshot {
-            id: self.id,
-            instrument: self.instrument,
-            time: self.time,
-            user: self.user_name,
-            reason: self.reason,
-            coefficients,
-            def_text: self.def_text,
-        })
-    }
-}
 
 /// `SELECT` head shared by the queries (a macro, so `concat!` keeps the SQL `'static`).
 macro_rules! select_snapshots {

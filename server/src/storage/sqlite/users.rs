@@ -1,60 +1,14 @@
 //! The `users` table: names, roles and Argon2id password hashes.
 
-use std::sync::OnceLock;
-
-use chrono::{DateTime, Utc};
+use chrono::Utc;
 use sqlx::SqlitePool;
 use taratura_shared::api::{Role, UserInfo};
 
-use crate::auth::password;
 use crate::storage::error::is_unique_violation;
+use crate::storage::passwords::{decoy_hash, hash_off_thread, verify_off_thread};
+use crate::storage::rows::{UserRow, parse_role};
 use crate::storage::validate::{check_password, check_user_name};
 use crate::storage::{StorageError, UserRecord};
-
-#[derive(sqlx::FromRow)]
-struct UserRow {
-    name: String,
-    role: String,
-    created_at: DateTime<Utc>,
-}
-
-impl UserRow {
-    fn into_record(self) -> Result<UserRecord, StorageError> {
-        let role = self
-            .role
-            .parse::<Role>()
-            .map_err(|detail| StorageError::Corrupt {
-                table: "users",
-                key: self.name.clone(),
-                detail,
-            })?;
-        Ok(UserRecord {
-            name: self.name,
-            role,
-            created_at: self.created_at,
-        })
-    }
-}
-
-/// Argon2 is deliberately slow: hash off the async worker threads.
-async fn hash_off_thread(password: &str) -> Result<String, StorageError> {
-    let password = password.to_string();
-    Ok(tokio::task::spawn_blocking(move || password::hash_password(&password)).await??)
-}
-
-async fn verify_off_thread(stored: String, password: &str) -> Result<bool, StorageError> {
-    let password = password.to_string();
-    Ok(tokio::task::spawn_blocking(move || password::verify_password(&stored, &password)).await?)
-}
-
-/// A hash of nothing anyone knows, verified against when the user does not exist, so that a
-/// wrong name takes as long as a wrong password.
-fn decoy_hash() -> String {
-    static DECOY: OnceLock<String> = OnceLock::new();
-    DECOY
-        .get_or_init(|| password::hash_password(&password::generate_password()).unwrap_or_default())
-        .clone()
-}
 
 pub(super) async fn create(
     pool: &SqlitePool,
@@ -154,12 +108,6 @@ pub(super) async fn verify_password(
     if !verify_off_thread(stored, password).await? {
         return Ok(None);
     }
-    let role = role
-        .parse::<Role>()
-        .map_err(|detail| StorageError::Corrupt {
-            table: "users",
-            key: name.clone(),
-            detail,
-        })?;
+    let role = parse_role(&name, &role)?;
     Ok(Some(UserInfo { name, role }))
 }
