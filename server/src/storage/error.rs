@@ -25,6 +25,9 @@ pub enum StorageError {
     NoDatabase(PathBuf),
     #[error("cannot open the database {path}: {source}")]
     Open { path: PathBuf, source: sqlx::Error },
+    /// A PostgreSQL database that cannot be reached; `target` is its URL without the password.
+    #[error("cannot connect to the database {target}: {source}")]
+    Connect { target: String, source: sqlx::Error },
     #[error("database migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("database error: {0}")]
@@ -49,7 +52,8 @@ pub enum StorageError {
     HashingTask(#[from] tokio::task::JoinError),
 }
 
-/// True when `err` is SQLite refusing a duplicate in a UNIQUE / PRIMARY KEY column.
+/// True when `err` is the database (SQLite or PostgreSQL) refusing a duplicate in a UNIQUE /
+/// PRIMARY KEY column or unique index.
 pub(crate) fn is_unique_violation(err: &sqlx::Error) -> bool {
     err.as_database_error()
         .is_some_and(|db| db.is_unique_violation())

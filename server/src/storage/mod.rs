@@ -1,5 +1,6 @@
 //! Persistent state behind one trait: users, login sessions, the audit trail and coefficient
-//! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] is the implementation.
+//! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] (a file in the data
+//! folder) and [`PostgresStorage`] (a PostgreSQL database) are the implementations.
 
 use async_trait::async_trait;
 use chrono::TimeDelta;
@@ -12,6 +13,7 @@ mod calibration;
 mod error;
 mod history;
 mod passwords;
+pub mod postgres;
 mod rows;
 pub mod sqlite;
 mod types;
@@ -23,6 +25,7 @@ pub(crate) mod tests;
 pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;
 pub use history::{InstrumentQuery, InstrumentSighting, NewCoefficientSet};
+pub use postgres::PostgresStorage;
 pub use sqlite::SqliteStorage;
 pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
 
