@@ -9,7 +9,8 @@ use super::{DATABASE_FILE, NewAuditEntry, NewSnapshot, SqliteStorage, Storage, S
 
 const HOUR: TimeDelta = TimeDelta::hours(1);
 
-/// Runs `$suite(&dyn Storage)` once in memory and once on a file in a fresh temp folder.
+/// Runs `$suite(&dyn Storage)` once in memory, once on a file in a fresh temp folder and once
+/// on a fresh PostgreSQL database ([`pg_cluster`]).
 macro_rules! on_both_backends {
     ($($suite:ident),* $(,)?) => {$(
         mod $suite {
@@ -27,6 +28,15 @@ macro_rules! on_both_backends {
                 super::$suite(&storage).await;
                 storage.close().await;
             }
+
+            #[tokio::test]
+            async fn on_postgres() {
+                let Some(database) = crate::storage::tests::pg_cluster::TestDatabase::create().await
+                else {
+                    return;
+                };
+                super::$suite(database.storage()).await;
+            }
         }
     )*};
 }
@@ -43,6 +53,7 @@ on_both_backends!(
 );
 
 mod history;
+pub(crate) mod pg_cluster;
 
 pub(super) fn at(seconds: i64) -> DateTime<Utc> {
     Utc.timestamp_opt(1_700_000_000 + seconds, 123_000_000)
