@@ -339,6 +339,45 @@ fn remove_stale(base: &Path, bin: &Path, run_as: Option<&RunAs>) {
     }
 }
 
+/// A new folder for this process's cluster under `base` (stale ones there swept first), with
+/// its `owner` (pid and start time), given to and checked usable by the cluster's user.
+fn cluster_dir(
+    base: &Path,
+    bin: &Path,
+    run_as: Option<&RunAs>,
+    pid: u32,
+    start: &str,
+) -> Result<PathBuf, String> {
+    std::fs::create_dir_all(base)
+        .map_err(|err| format!("cannot create {}: {err}", base.display()))?;
+    remove_stale(base, bin, run_as);
+    let dir = base.join(format!("{pid}-{:08x}", rand::random::<u32>()));
+    std::fs::create_dir(&dir).map_err(|err| format!("cannot create {}: {err}", dir.display()))?;
+    std::fs::write(dir.join("owner"), format!("{pid} {start}\n"))
+        .map_err(|err| format!("cannot write {}/owner: {err}", dir.display()))?;
+    let Some(owner) = run_as else {
+        return Ok(dir);
+    };
+    std::os::unix::fs::chown(&dir, Some(owner.uid), Some(owner.gid))
+        .map_err(|err| format!("cannot give {} to {SYSTEM_USER}: {err}", dir.display()))?;
+    let usable = RunAs::command(run_as, Path::new("test"))
+        .args(["-w"])
+        .arg(&dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|status| status.success());
+    if !usable {
+        let _ = std::fs::remove_dir_all(&dir);
+        return Err(format!(
+            "{SYSTEM_USER} cannot write to {} (a parent folder is closed to others?)",
+            dir.display()
+        ));
+    }
+    Ok(dir)
+}
+
 fn start_cluster() -> Result<Option<Cluster>, String> {
     let Some(bin) = postgresql_binaries() else {
         return Ok(None);
@@ -348,19 +387,26 @@ fn start_cluster() -> Result<Option<Cluster>, String> {
     } else {
         None
     };
-    let base = target_dir().join("taratura-pg");
-    std::fs::create_dir_all(&base)
-        .map_err(|err| format!("cannot create {}: {err}", base.display()))?;
-    remove_stale(&base, &bin, run_as.as_ref());
-
     let pid = std::process::id();
-    let dir = base.join(format!("{pid}-{:08x}", rand::random::<u32>()));
-    std::fs::create_dir(&dir).map_err(|err| format!("cannot create {}: {err}", dir.display()))?;
     let start = process_start(pid).ok_or("cannot read this process's start time")?;
-    std::fs::write(dir.join("owner"), format!("{pid} {start}\n"))
-        .map_err(|err| format!("cannot write {}/owner: {err}", dir.display()))?;
+    // In target/, unless the system user cannot reach it there (a checkout in a home folder
+    // closed to others): then in the temporary folder.
+    let mut refused = Vec::new();
+    let mut made = None;
+    for base in [target_dir(), std::env::temp_dir()] {
+        let base = base.join("taratura-pg");
+        match cluster_dir(&base, &bin, run_as.as_ref(), pid, &start) {
+            Ok(dir) => {
+                made = Some(dir);
+                break;
+            }
+            Err(reason) => refused.push(reason),
+        }
+    }
+    let dir = made.ok_or_else(|| refused.join("; "))?;
 
-    // The watchdog first: from here on, whatever happens to this process, the folder goes.
+    // The watchdog before anything runs in it: from here on, whatever happens to this process,
+    // the folder goes (and, until the watchdog runs, remove_stale would sweep it).
     Command::new("sh")
         .args(["-c", WATCHDOG, "taratura-pg-watchdog"])
         .arg(pid.to_string())
@@ -379,10 +425,8 @@ fn start_cluster() -> Result<Option<Cluster>, String> {
     std::fs::write(&pwfile, &password)
         .map_err(|err| format!("cannot write {}: {err}", pwfile.display()))?;
     if let Some(owner) = &run_as {
-        for path in [&dir, &pwfile] {
-            std::os::unix::fs::chown(path, Some(owner.uid), Some(owner.gid))
-                .map_err(|err| format!("cannot give {} to {SYSTEM_USER}: {err}", path.display()))?;
-        }
+        std::os::unix::fs::chown(&pwfile, Some(owner.uid), Some(owner.gid))
+            .map_err(|err| format!("cannot give {} to {SYSTEM_USER}: {err}", pwfile.display()))?;
     }
 
     let data = dir.join("data");
