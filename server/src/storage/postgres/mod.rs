@@ -254,7 +254,206 @@ impl Storage for PostgresStorage {
 
 #[cfg(test)]
 mod tests {
-    use super::without_password;
+    use taratura_shared::api::{CalibrationEventView, Role};
+    use taratura_shared::coefficients::Coefficients;
+
+    use super::{PostgresStorage, without_password};
+    use crate::storage::tests::pg_cluster::TestDatabase;
+    use crate::storage::tests::{at, calibration};
+    use crate::storage::{NewSnapshot, Storage, StorageError};
+
+    /// The constraint (or unique index) that refused `err`.
+    fn refused_by(err: &sqlx::Error) -> Option<String> {
+        err.as_database_error()
+            .and_then(|db| db.constraint())
+            .map(str::to_string)
+    }
+
+    #[tokio::test]
+    async fn the_schema_itself_refuses_what_the_code_relies_on() {
+        let Some(database) = TestDatabase::create().await else {
+            return;
+        };
+        let storage = database.storage();
+        let pool = &storage.pool;
+        storage
+            .create_user("anna", Role::Operator, "anna-password")
+            .await
+            .expect("create");
+        let err = sqlx::query(
+            "INSERT INTO users (name, role, password_hash, created_at) \
+             VALUES ('ANNA', 'observer', 'x', now())",
+        )
+        .execute(pool)
+        .await
+        .expect_err("the same name in another case");
+        assert_eq!(
+            refused_by(&err).as_deref(),
+            Some("users_name_lower"),
+            "{err}"
+        );
+
+        sqlx::query(
+            "INSERT INTO observatories (code, name, is_self) \
+             VALUES ('LAQ', 'L''Aquila', TRUE), ('DUR', 'Duronia', FALSE)",
+        )
+        .execute(pool)
+        .await
+        .expect("insert");
+        let err = sqlx::query("UPDATE observatories SET is_self = TRUE WHERE code = 'DUR'")
+            .execute(pool)
+            .await
+            .expect_err("a second own observatory");
+        assert_eq!(
+            refused_by(&err).as_deref(),
+            Some("observatories_one_self"),
+            "{err}"
+        );
+
+        let id = storage
+            .create_calibration(&calibration(22, 0))
+            .await
+            .expect("create");
+        let err = sqlx::query(
+            "INSERT INTO calibrations (instrument_key, status, operator, started, record_json) \
+             SELECT instrument_key, 'active', operator, started, record_json \
+             FROM calibrations WHERE id = $1",
+        )
+        .bind(id)
+        .execute(pool)
+        .await
+        .expect_err("a second active session");
+        assert_eq!(
+            refused_by(&err).as_deref(),
+            Some("calibrations_one_active"),
+            "{err}"
+        );
+    }
+
+    #[tokio::test]
+    async fn corrupt_rows_are_named() {
+        let Some(database) = TestDatabase::create().await else {
+            return;
+        };
+        let storage = database.storage();
+        let pool = &storage.pool;
+        let snapshot = storage
+            .save_snapshot(NewSnapshot {
+                instrument: "LVIV/120".into(),
+                time: at(0),
+                user: "anna".into(),
+                reason: "before write_coefficients".into(),
+                coefficients: Coefficients::seed_example(),
+            })
+            .await
+            .expect("save");
+        sqlx::query(
+            "UPDATE coefficient_snapshots SET coefficients_json = '{\"k1x\": 1' WHERE id = $1",
+        )
+        .bind(snapshot)
+        .execute(pool)
+        .await
+        .expect("corrupt it");
+        let err = storage.get_snapshot(snapshot).await.expect_err("corrupt");
+        assert!(
+            matches!(&err, StorageError::Corrupt { table: "coefficient_snapshots", key, .. } if *key == snapshot.to_string()),
+            "{err}"
+        );
+        assert!(
+            err.to_string().starts_with(&format!(
+                "corrupt coefficient_snapshots row {snapshot}: coefficients JSON: "
+            )),
+            "{err}"
+        );
+
+        let id = storage
+            .create_calibration(&calibration(22, 0))
+            .await
+            .expect("create");
+        sqlx::query("UPDATE calibrations SET record_json = '[]' WHERE id = $1")
+            .bind(id)
+            .execute(pool)
+            .await
+            .expect("corrupt it");
+        for err in [
+            storage.get_calibration(id).await.map(|_| ()),
+            storage.list_calibrations(10).await.map(|_| ()),
+            storage.calibrations_of(22).await.map(|_| ()),
+        ]
+        .into_iter()
+        .map(|result| result.expect_err("corrupt"))
+        {
+            assert!(
+                err.to_string()
+                    .starts_with(&format!("corrupt calibrations row {id}: record JSON: ")),
+                "{err}"
+            );
+        }
+    }
+
+    #[tokio::test]
+    async fn concurrent_entries_of_one_session_are_all_kept() {
+        let Some(database) = TestDatabase::create().await else {
+            return;
+        };
+        let storage = database.storage();
+        let record = calibration(22, 0);
+        let id = storage.create_calibration(&record).await.expect("create");
+        let entries: Vec<CalibrationEventView> = (0..8)
+            .map(|i| CalibrationEventView {
+                time: at(i),
+                user: "anna".into(),
+                event: None,
+                outcome: None,
+                note: Some(format!("note {i}")),
+            })
+            .collect();
+        let appends = entries
+            .iter()
+            .map(|entry| storage.append_calibration_entry(id, entry, &record));
+        for result in futures::future::join_all(appends).await {
+            result.expect("append");
+        }
+        let stored = storage
+            .get_calibration(id)
+            .await
+            .expect("get")
+            .expect("there");
+        let mut notes: Vec<String> = stored.entries.into_iter().filter_map(|e| e.note).collect();
+        notes.sort();
+        assert_eq!(notes.len(), 8, "{notes:?}");
+        notes.dedup();
+        assert_eq!(notes.len(), 8, "each entry once");
+    }
+
+    #[tokio::test]
+    async fn connecting_again_keeps_the_data_and_applies_no_migration_twice() {
+        let Some(database) = TestDatabase::create().await else {
+            return;
+        };
+        database
+            .storage()
+            .create_user("anna", Role::Operator, "anna-password")
+            .await
+            .expect("create");
+        let again = PostgresStorage::connect(database.url())
+            .await
+            .expect("connect again");
+        assert!(
+            again
+                .verify_password("ANNA", "anna-password")
+                .await
+                .expect("verify")
+                .is_some()
+        );
+        let versions: Vec<i64> =
+            sqlx::query_scalar("SELECT version FROM _sqlx_migrations ORDER BY version")
+                .fetch_all(&again.pool)
+                .await
+                .expect("migrations");
+        assert_eq!(versions, [1, 2, 3]);
+        again.close().await;
+    }
 
     #[test]
     fn urls_lose_only_their_password() {

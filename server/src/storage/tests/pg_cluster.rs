@@ -58,6 +58,7 @@ pub(crate) struct TestDatabase {
     storage: PostgresStorage,
     admin_url: String,
     name: String,
+    url: String,
 }
 
 impl TestDatabase {
@@ -86,18 +87,25 @@ impl TestDatabase {
             .await
             .unwrap_or_else(|err| panic!("cannot create database {name} on {shown}: {err}"));
         let _ = admin.close().await;
-        let storage = PostgresStorage::connect(&with_database(&admin_url, &name))
+        let url = with_database(&admin_url, &name);
+        let storage = PostgresStorage::connect(&url)
             .await
             .unwrap_or_else(|err| panic!("test database {name}: {err}"));
         Some(TestDatabase {
             storage,
             admin_url,
             name,
+            url,
         })
     }
 
     pub(crate) fn storage(&self) -> &PostgresStorage {
         &self.storage
+    }
+
+    /// The database's URL (with its password).
+    pub(crate) fn url(&self) -> &str {
+        &self.url
     }
 }
 
