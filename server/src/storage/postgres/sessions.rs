@@ -79,7 +79,7 @@ pub(super) async fn delete(pool: &PgPool, token: &str) -> Result<bool, StorageEr
 pub(super) async fn operator_has_session(pool: &PgPool, user: &str) -> Result<bool, StorageError> {
     let count: i64 = sqlx::query_scalar(
         "SELECT COUNT(*) FROM sessions JOIN users ON users.name = sessions.user_name \
-         WHERE lower(sessions.user_name) = lower($1) AND users.role = 'operator' \
+         WHERE lower(users.name) = lower($1) AND users.role = 'operator' \
          AND sessions.expires_at > $2",
     )
     .bind(user)

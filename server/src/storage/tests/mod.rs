@@ -399,6 +399,28 @@ async fn snapshots_keep_exact_coefficients_and_def_text(storage: &dyn Storage) {
     );
 }
 
+#[test]
+fn each_sqlite_migration_has_a_postgresql_twin_and_no_more() {
+    // The SQLite migrator reads only the files of migrations/ (not its postgres/ folder): the
+    // versions that the databases in the field have applied.
+    let names = |migrator: sqlx::migrate::Migrator| -> Vec<(i64, String)> {
+        migrator
+            .iter()
+            .map(|m| (m.version, m.description.to_string()))
+            .collect()
+    };
+    let sqlite = names(sqlx::migrate!("./migrations"));
+    assert_eq!(
+        sqlite,
+        [
+            (1, "access".to_string()),
+            (2, "calibrations".to_string()),
+            (3, "history".to_string())
+        ]
+    );
+    assert_eq!(names(sqlx::migrate!("./migrations/postgres")), sqlite);
+}
+
 #[tokio::test]
 async fn a_database_file_keeps_everything_across_reopening() {
     let dir = tempfile::tempdir().expect("temp dir");
