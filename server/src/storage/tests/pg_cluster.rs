@@ -448,13 +448,14 @@ fn start_cluster() -> Result<Option<Cluster>, String> {
         "initdb",
     )?;
 
+    // Throw-away data: no fsync. Room for many tests at once, each with a pool of its own.
     // A free port can be taken between asking and binding: try a few.
     let mut last_error = String::new();
     for _ in 0..3 {
         let port = free_port()?;
         let options = format!(
             "-c listen_addresses=127.0.0.1 -p {port} -k '{}' -c fsync=off \
-             -c synchronous_commit=off -c full_page_writes=off",
+             -c synchronous_commit=off -c full_page_writes=off -c max_connections=300",
             dir.display()
         );
         let started = run(
