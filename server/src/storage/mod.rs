@@ -1,5 +1,6 @@
 //! Persistent state behind one trait: users, login sessions, the audit trail and coefficient
-//! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] is the implementation.
+//! snapshots. Handlers hold an `Arc<dyn Storage>`; [`SqliteStorage`] (a file in the data
+//! folder) and [`PostgresStorage`] (a PostgreSQL database) are the implementations.
 
 use async_trait::async_trait;
 use chrono::{DateTime, TimeDelta, Utc};
@@ -13,6 +14,9 @@ mod calibration;
 pub mod connect;
 mod error;
 mod history;
+mod passwords;
+pub mod postgres;
+mod rows;
 pub mod sqlite;
 mod types;
 pub mod validate;
@@ -24,6 +28,7 @@ pub use archive::{ArchiveToken, OutboxEntry, OutboxStatus};
 pub use calibration::{CalibrationRecord, PendingAction, StoredCalibration};
 pub use error::StorageError;
 pub use history::{InstrumentQuery, InstrumentSighting, NewCoefficientSet};
+pub use postgres::PostgresStorage;
 pub use sqlite::SqliteStorage;
 pub use types::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, UserRecord};
 

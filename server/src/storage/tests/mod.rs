@@ -9,7 +9,8 @@ use super::{DATABASE_FILE, NewAuditEntry, NewSnapshot, SqliteStorage, Storage, S
 
 const HOUR: TimeDelta = TimeDelta::hours(1);
 
-/// Runs `$suite(&dyn Storage)` once in memory and once on a file in a fresh temp folder.
+/// Runs `$suite(&dyn Storage)` once in memory, once on a file in a fresh temp folder and once
+/// on a fresh PostgreSQL database ([`pg_cluster`]).
 macro_rules! on_both_backends {
     ($($suite:ident),* $(,)?) => {$(
         mod $suite {
@@ -27,6 +28,15 @@ macro_rules! on_both_backends {
                 super::$suite(&storage).await;
                 storage.close().await;
             }
+
+            #[tokio::test]
+            async fn on_postgres() {
+                let Some(database) = crate::storage::tests::pg_cluster::TestDatabase::create().await
+                else {
+                    return;
+                };
+                super::$suite(database.storage()).await;
+            }
         }
     )*};
 }
@@ -43,6 +53,7 @@ on_both_backends!(
 );
 
 mod history;
+pub(crate) mod pg_cluster;
 
 pub(super) fn at(seconds: i64) -> DateTime<Utc> {
     Utc.timestamp_opt(1_700_000_000 + seconds, 123_000_000)
@@ -386,6 +397,28 @@ async fn snapshots_keep_exact_coefficients_and_def_text(storage: &dyn Storage) {
             .len(),
         1
     );
+}
+
+#[test]
+fn each_sqlite_migration_has_a_postgresql_twin_and_no_more() {
+    // The SQLite migrator reads only the files of migrations/ (not its postgres/ folder): the
+    // versions that the databases in the field have applied.
+    let names = |migrator: sqlx::migrate::Migrator| -> Vec<(i64, String)> {
+        migrator
+            .iter()
+            .map(|m| (m.version, m.description.to_string()))
+            .collect()
+    };
+    let sqlite = names(sqlx::migrate!("./migrations"));
+    assert_eq!(
+        sqlite,
+        [
+            (1, "access".to_string()),
+            (2, "calibrations".to_string()),
+            (3, "history".to_string())
+        ]
+    );
+    assert_eq!(names(sqlx::migrate!("./migrations/postgres")), sqlite);
 }
 
 #[tokio::test]
