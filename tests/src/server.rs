@@ -85,9 +85,15 @@ impl TaraturaServer {
     ) -> TaraturaServer {
         let extra_args = &args;
         let bin = taratura_bin();
+        // A free port unless the caller chose one (to reach it again after a restart).
+        let listen: &[&str] = if args.iter().any(|a| a == "--listen") {
+            &[]
+        } else {
+            &["--listen", "127.0.0.1:0"]
+        };
         let mut child = Command::new(&bin)
             .arg("serve")
-            .args(["--listen", "127.0.0.1:0"])
+            .args(listen)
             .arg("--data-dir")
             .arg(data_dir.path())
             .args(extra_args)

@@ -65,6 +65,7 @@ async fn receive(
             station,
             set,
         } => {
+            let set = *set;
             if uuid::Uuid::parse_str(&set.id).is_err() {
                 return Err(ApiError::BadRequest(format!(
                     "set id {:?} is not a UUID",

@@ -53,7 +53,7 @@ pub async fn enqueue_set(
         model: model.to_string(),
         serial_number,
         station,
-        set,
+        set: Box::new(set),
     };
     enqueue(state, &item).await;
 }

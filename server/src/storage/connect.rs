@@ -38,9 +38,7 @@ impl DatabaseUrl {
 pub async fn open(url: &DatabaseUrl) -> Result<Arc<dyn Storage>, StorageError> {
     match url {
         DatabaseUrl::Sqlite(path) => Ok(Arc::new(SqliteStorage::open(path).await?)),
-        DatabaseUrl::Postgres(_) => Err(StorageError::Unsupported(
-            "this build has no PostgreSQL store yet".into(),
-        )),
+        DatabaseUrl::Postgres(url) => Ok(Arc::new(super::PostgresStorage::connect(url).await?)),
     }
 }
 

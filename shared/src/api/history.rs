@@ -216,7 +216,7 @@ pub enum ArchiveItem {
         model: String,
         serial_number: u32,
         station: Option<u8>,
-        set: CoefficientSetView,
+        set: Box<CoefficientSetView>,
     },
     /// A finished calibration session: its export (`GET /api/calibrations/{id}/export`).
     Calibration {

@@ -9,7 +9,7 @@
 use std::str::FromStr;
 
 use async_trait::async_trait;
-use chrono::TimeDelta;
+use chrono::{DateTime, TimeDelta, Utc};
 use sqlx::PgPool;
 use sqlx::postgres::{PgConnectOptions, PgPoolOptions};
 use taratura_shared::api::{
@@ -18,10 +18,12 @@ use taratura_shared::api::{
 };
 
 use super::{
-    CalibrationRecord, InstrumentQuery, InstrumentSighting, NewCoefficientSet, StoredCalibration,
+    ArchiveToken, CalibrationRecord, InstrumentQuery, InstrumentSighting, NewCoefficientSet,
+    OutboxEntry, OutboxStatus, StoredCalibration,
 };
 use super::{CoefficientSnapshot, NewAuditEntry, NewSnapshot, Storage, StorageError, UserRecord};
 
+mod archive;
 mod audit;
 mod calibrations;
 mod history;
@@ -250,6 +252,90 @@ impl Storage for PostgresStorage {
     ) -> Result<Vec<CoefficientSetView>, StorageError> {
         history::sets_of(&self.pool, model, serial_number).await
     }
+
+    async fn add_archive_token(
+        &self,
+        name: &str,
+        token_sha256: &str,
+        time: DateTime<Utc>,
+    ) -> Result<(), StorageError> {
+        archive::add_token(&self.pool, name, token_sha256, time).await
+    }
+
+    async fn revoke_archive_token(
+        &self,
+        name: &str,
+        time: DateTime<Utc>,
+    ) -> Result<bool, StorageError> {
+        archive::revoke_token(&self.pool, name, time).await
+    }
+
+    async fn list_archive_tokens(&self) -> Result<Vec<ArchiveToken>, StorageError> {
+        archive::list_tokens(&self.pool).await
+    }
+
+    async fn archive_token_owner(
+        &self,
+        token_sha256: &str,
+    ) -> Result<Option<String>, StorageError> {
+        archive::token_owner(&self.pool, token_sha256).await
+    }
+
+    async fn save_archived_calibration(
+        &self,
+        uuid: &str,
+        observatory: &str,
+        serial_number: Option<u32>,
+        export_json: &str,
+        received: DateTime<Utc>,
+    ) -> Result<bool, StorageError> {
+        archive::save_archived_calibration(
+            &self.pool,
+            uuid,
+            observatory,
+            serial_number,
+            export_json,
+            received,
+        )
+        .await
+    }
+
+    async fn archived_calibrations_of(
+        &self,
+        serial_number: u32,
+    ) -> Result<Vec<(String, String)>, StorageError> {
+        archive::archived_calibrations_of(&self.pool, serial_number).await
+    }
+
+    async fn enqueue_outbox(
+        &self,
+        uuid: &str,
+        payload: &str,
+        time: DateTime<Utc>,
+    ) -> Result<bool, StorageError> {
+        archive::enqueue(&self.pool, uuid, payload, time).await
+    }
+
+    async fn next_outbox(&self, now: DateTime<Utc>) -> Result<Option<OutboxEntry>, StorageError> {
+        archive::next_due(&self.pool, now).await
+    }
+
+    async fn outbox_delivered(&self, seq: i64, time: DateTime<Utc>) -> Result<(), StorageError> {
+        archive::delivered(&self.pool, seq, time).await
+    }
+
+    async fn outbox_failed(
+        &self,
+        seq: i64,
+        error: &str,
+        next_attempt: DateTime<Utc>,
+    ) -> Result<(), StorageError> {
+        archive::failed(&self.pool, seq, error, next_attempt).await
+    }
+
+    async fn outbox_status(&self) -> Result<OutboxStatus, StorageError> {
+        archive::status(&self.pool).await
+    }
 }
 
 #[cfg(test)]
@@ -451,7 +537,7 @@ mod tests {
                 .fetch_all(&again.pool)
                 .await
                 .expect("migrations");
-        assert_eq!(versions, [1, 2, 3]);
+        assert_eq!(versions, [1, 2, 3, 4]);
         again.close().await;
     }
 

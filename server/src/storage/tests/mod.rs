@@ -52,6 +52,7 @@ on_both_backends!(
     calibrations_keep_their_record_and_history_and_one_active_per_instrument,
 );
 
+mod archive;
 mod history;
 pub(crate) mod pg_cluster;
 
@@ -415,7 +416,8 @@ fn each_sqlite_migration_has_a_postgresql_twin_and_no_more() {
         [
             (1, "access".to_string()),
             (2, "calibrations".to_string()),
-            (3, "history".to_string())
+            (3, "history".to_string()),
+            (4, "archive".to_string())
         ]
     );
     assert_eq!(names(sqlx::migrate!("./migrations/postgres")), sqlite);

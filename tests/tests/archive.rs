@@ -1,0 +1,181 @@
+//! Two servers through the real binary: an observatory (simulated instrument) pushing its
+//! history to an archive. While the archive is down nothing is lost and, once it is back,
+//! everything arrives exactly once; a revoked token is refused and the queue kept; a crash of
+//! the observatory with items waiting loses none of them.
+
+use std::path::Path;
+use std::time::Duration;
+
+use serde_json::{Value, json};
+use taratura_tests::client::ApiClient;
+use taratura_tests::server::{TaraturaServer, taratura_bin};
+
+fn archive_cli(data_dir: &Path, args: &[&str]) -> Value {
+    let output = std::process::Command::new(taratura_bin())
+        .args(["archive", "token"])
+        .args(args)
+        .arg("--data-dir")
+        .arg(data_dir)
+        .output()
+        .expect("taratura archive runs");
+    assert!(
+        output.status.success(),
+        "archive token {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("JSON on stdout")
+}
+
+/// Polls `what` until `done` holds, or panics after `seconds`.
+async fn eventually(
+    seconds: u64,
+    what: &str,
+    mut check: impl AsyncFnMut() -> Option<Value>,
+) -> Value {
+    let deadline = std::time::Instant::now() + Duration::from_secs(seconds);
+    loop {
+        if let Some(value) = check().await {
+            return value;
+        }
+        assert!(std::time::Instant::now() < deadline, "never: {what}");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+async fn archive_sets(archive: &ApiClient, serial: u64) -> Vec<Value> {
+    let (_, sets) = archive
+        .get(&format!("/api/instruments/{serial}/coefficients"))
+        .await;
+    sets.as_array().cloned().unwrap_or_default()
+}
+
+#[tokio::test]
+async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
+    let port = taratura_tests::free_port();
+    let listen = format!("127.0.0.1:{port}");
+    let archive = TaraturaServer::start(&["--archive", "--listen", &listen]).await;
+    let issued = archive_cli(archive.data_dir(), &["add", "LAQ"]);
+    assert_eq!(issued["name"], "LAQ");
+    let token = issued["token"].as_str().expect("a token").to_string();
+    assert_eq!(token.len(), 64);
+    let listed = archive_cli(archive.data_dir(), &["list"]);
+    assert_eq!(listed[0]["name"], "LAQ", "{listed}");
+    assert!(
+        !listed.to_string().contains(&token),
+        "the token is shown once only"
+    );
+    let secrets = tempfile::tempdir().expect("temp dir");
+    let token_file = secrets.path().join("archive.token");
+    std::fs::write(&token_file, format!("{token}\n")).expect("token file");
+
+    let url = format!("http://{listen}");
+    let observatory = TaraturaServer::simulated(
+        40.0,
+        &[
+            "--observatory",
+            "LAQ",
+            "--archive-url",
+            &url,
+            "--archive-token-file",
+            token_file.to_str().expect("UTF-8 path"),
+        ],
+    )
+    .await;
+    let laq = observatory.admin().await;
+    let central = archive.admin().await;
+
+    // The set read on connecting reaches the archive, with where it came from.
+    let found = eventually(60, "the instrument in the archive", async || {
+        let (_, list) = central.get("/api/instruments").await;
+        list.as_array()
+            .is_some_and(|l| !l.is_empty())
+            .then_some(list)
+    })
+    .await;
+    assert_eq!(found[0]["observatory"], "LAQ", "{found}");
+    let serial = found[0]["serial_number"].as_u64().expect("serial");
+    assert_eq!(archive_sets(&central, serial).await.len(), 1);
+
+    // The archive goes down; a .def is imported at the observatory meanwhile.
+    let mut archive = archive;
+    assert!(archive.terminate().await.success());
+    let (_, take) = laq.post("/api/control/take", json!({})).await;
+    assert_eq!(take["holder"], "admin", "{take}");
+    let status = laq.status().await;
+    let mut imported = status["coefficients"].clone();
+    imported["K2z"] = json!(imported["K2z"].as_f64().expect("K2z") * 1.0002);
+    let written = laq
+        .command(
+            json!({"command": "write_coefficients", "coefficients": imported,
+                        "origin": {"kind": "import", "file": "LEMI025_new.def"}}),
+        )
+        .await;
+    assert_eq!(written["outcome"], "coefficients_written", "{written}");
+    let waiting = eventually(30, "the failure in the outbox", async || {
+        let (_, s) = laq.get("/api/archive/status").await;
+        (s["pending"] == 1 && !s["last_error"].is_null()).then_some(s)
+    })
+    .await;
+    assert!(
+        waiting["last_error"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("cannot be reached"),
+        "{waiting}"
+    );
+
+    // Back: delivered, exactly once.
+    let archive = archive.restart().await;
+    let central = archive.admin().await;
+    eventually(60, "the outbox emptied", async || {
+        let (_, s) = laq.get("/api/archive/status").await;
+        (s["pending"] == 0).then_some(s)
+    })
+    .await;
+    let sets = archive_sets(&central, serial).await;
+    assert_eq!(sets.len(), 2, "{sets:?}");
+    assert_eq!(sets[1]["kind"], "import");
+    assert_eq!(sets[1]["note"], "from LEMI025_new.def");
+    let local = {
+        let (_, l) = laq
+            .get(&format!("/api/instruments/{serial}/coefficients"))
+            .await;
+        l
+    };
+    assert_eq!(local[1]["id"], sets[1]["id"], "the same UUID on both");
+
+    // The token revoked: the next push is refused, and stays queued with the archive's words.
+    let revoked = archive_cli(archive.data_dir(), &["revoke", "LAQ"]);
+    assert_eq!(revoked["revoked"], true);
+    let mut restored = imported.clone();
+    restored["K2z"] = status["coefficients"]["K2z"].clone();
+    let written = laq
+        .command(
+            json!({"command": "write_coefficients", "coefficients": restored,
+                        "origin": {"kind": "edit"}}),
+        )
+        .await;
+    assert_eq!(written["outcome"], "coefficients_written", "{written}");
+    let refused = eventually(30, "the refusal in the outbox", async || {
+        let (_, s) = laq.get("/api/archive/status").await;
+        (s["pending"] == 1 && !s["last_error"].is_null()).then_some(s)
+    })
+    .await;
+    assert!(
+        refused["last_error"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("revoked"),
+        "{refused}"
+    );
+    assert_eq!(archive_sets(&central, serial).await.len(), 2);
+
+    // A crash with the item waiting: after the restart it is still there.
+    let mut observatory = observatory;
+    observatory.kill9().await;
+    let observatory = observatory.restart().await;
+    let laq = observatory.admin().await;
+    let (_, after) = laq.get("/api/archive/status").await;
+    assert_eq!(after["pending"], 1, "{after}");
+    assert_eq!(after["configured"], true);
+}
