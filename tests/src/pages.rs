@@ -149,3 +149,26 @@ pub async fn check_layout(c: &Client) -> anyhow::Result<()> {
     ensure!(bad.is_empty(), "clipped: {bad:?}");
     Ok(())
 }
+
+/// No table is wider than the page or than the box that holds it: every number of every row
+/// is in view without scrolling sideways (on a tablet, a table that scrolls hides the columns
+/// with the buttons).
+pub async fn check_tables_fit(c: &Client) -> anyhow::Result<()> {
+    let report = c
+        .execute(
+            "const bad = [];\
+             const page = document.body.getBoundingClientRect().right;\
+             document.querySelectorAll('table').forEach(t => {\
+               const r = t.getBoundingClientRect();\
+               const box = t.parentElement ? t.parentElement.getBoundingClientRect().right : page;\
+               if (r.width > 0 && (r.right > page + 1 || r.right > box + 1))\
+                 bad.push((t.id || t.className || 'table') + ' ends at ' + Math.round(r.right) + ' px, its box at ' + Math.round(Math.min(page, box)));\
+             });\
+             return bad;",
+            vec![],
+        )
+        .await?;
+    let bad = report.as_array().cloned().unwrap_or_default();
+    ensure!(bad.is_empty(), "tables wider than their box: {bad:?}");
+    Ok(())
+}

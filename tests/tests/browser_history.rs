@@ -13,7 +13,8 @@ use serde_json::json;
 use taratura_tests::browser::Browser;
 use taratura_tests::calibration::Operator;
 use taratura_tests::pages::{
-    LAPTOP, TABLET, canvas_has_colour, check_layout, full_page_screenshot, log_in, set_viewport,
+    LAPTOP, TABLET, canvas_has_colour, check_layout, check_tables_fit, full_page_screenshot,
+    log_in, set_viewport,
 };
 use taratura_tests::server::TaraturaServer;
 
@@ -118,6 +119,7 @@ async fn an_instrument_calibrated_three_times_shows_its_trend_and_certificate() 
                 "changed coefficients marked"
             );
             check_layout(&c).await?;
+            check_tables_fit(&c).await?;
             full_page_screenshot(&c, TEST, "laptop-instrument").await?;
 
             // A session's record, kept across a reload (the address names it).
@@ -141,6 +143,7 @@ async fn an_instrument_calibrated_three_times_shows_its_trend_and_certificate() 
             full_page_screenshot(&c, TEST, "laptop-session").await?;
             set_viewport(&c, TABLET).await?;
             check_layout(&c).await?;
+            check_tables_fit(&c).await?;
             full_page_screenshot(&c, TEST, "tablet-session").await?;
 
             // The certificate it links to.
@@ -159,6 +162,7 @@ async fn an_instrument_calibrated_three_times_shows_its_trend_and_certificate() 
                 "K1 of Z"
             );
             check_layout(&c).await?;
+            check_tables_fit(&c).await?;
             full_page_screenshot(&c, TEST, "certificate-a4").await?;
             Ok(())
         })

@@ -180,30 +180,30 @@ fn part1(records: &PerAxis<K1AxisRecord>) -> Markup {
 
 fn part2(rounds: &[K2Round]) -> Markup {
     html! {
-        section.part2 {
+        section.part2.narrow {
             h2 { "Part 2 — K2 (three-point test)" }
             @if rounds.iter().all(|r| Axis::ALL.iter().all(|&a| r.measurements.get(a).is_none())) {
                 p { "No K was measured." }
             } @else {
                 table.numbers {
                     thead { tr {
-                        th { "Axis" } th { "Iteration" } th { "DAC0" } th { "DAC+" } th { "DAC−" }
+                        th { "Axis, round" } th { "DAC0" } th { "DAC+" } th { "DAC−" }
                         th { "B+ (nT)" } th { "B− (nT)" } th { "K plain" } th { "K" } th { "u(K) (ppm)" }
-                        th { "K2 before" } th { "K2 after" } th { "Within tolerance" }
+                        th { "K2 before" } th { "K2 after" } th { "In tol." }
                     } }
                     tbody {
                         @for axis in Axis::ALL {
                             @for round in rounds {
                                 @if let Some(k) = round.measurements.get(axis) {
                                     tr data-axis=(axis.to_string()) {
-                                        th { (axis.to_string()) }
-                                        td { (k.iteration) } td { (k.dac0) } td { (k.dac_plus) } td { (k.dac_minus) }
+                                        th { (axis.to_string()) " " (k.iteration) }
+                                        td { (k.dac0) } td { (k.dac_plus) } td { (k.dac_minus) }
                                         td { (nt(k.b_plus.mean_nt)) } td { (nt(k.b_minus.mean_nt)) }
                                         td { (format!("{:.7}", k.k_plain)) }
                                         td.result { (format!("{:.7}", k.k)) }
                                         td { @match k.k_uncertainty { Some(u) => (format!("{:.1}", u * 1e6)), None => "—" } }
-                                        td { (format!("{:.6e}", k.k2_old)) }
-                                        td { (format!("{:.6e}", k.k2_new)) }
+                                        td { (format!("{:.5e}", k.k2_old)) }
+                                        td { (format!("{:.5e}", k.k2_new)) }
                                         td { @if k.within_tolerance { "yes" } @else { "no" } }
                                     }
                                 }

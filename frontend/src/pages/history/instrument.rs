@@ -115,13 +115,13 @@ pub fn InstrumentHistory(
                                 view! {
                                     <tr class="session" data-session=id.to_string() class:selected=is_open>
                                         <td>{s.started.format("%Y-%m-%d %H:%M").to_string()}</td>
-                                        <td colspan="4">{tf("history.session_line", &[
+                                        <td colspan="3">{tf("history.session_line", &[
                                             ("id", id.to_string()),
                                             ("status", status_text(s.status)),
                                             ("operator", s.operator.clone()),
                                             ("observatory", s.observatory.clone().unwrap_or_else(|| "—".into())),
                                         ])}</td>
-                                        <td></td><td></td>
+                                        <td class="k1-values"></td><td></td><td></td>
                                         <td><button type="button" class="open-session"
                                             on:click=move |_| open.run((Some(serial), Some(id)))>
                                             {t("history.open_session")}</button></td>
