@@ -395,13 +395,16 @@ fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
     assert!((number("reference_span") - 0.64).abs() < 1e-9, "{h}");
     assert!((number("mean_difference") - 13.41).abs() < 0.005, "{h}");
     // Before: 1.18e-11, from residuals that rounding made zero. Now at least the rounding
-    // floor √((0.01² + 0.01²)/12) = 0.0041 nT per point over Sxx ≈ 21.5 nT²: ≈ 900 ppm.
+    // floor √((0.01² + 0.01²)/12) = 0.0041 nT per point over Sxx ≈ 21.5 nT² (≈ 900 ppm were
+    // every point's rounding independent); and the 901 readings take only 64 values (0.64 nT
+    // at 0.01), whose repeats share one rounding error — the copy's rounding is the same for
+    // every equal reference value — so the floor counts each value once (docs/comparison.md).
     assert!(number("scale_ratio_std_error_scatter") < 1e-9, "{h}");
     let error = number("scale_ratio_std_error");
-    assert!(error > 8e-4 && error < 1.2e-3, "{h}");
+    assert!(error > 9e-4 && error < 5e-3, "{h}");
     assert!((number("rounding_noise") - (2e-4f64 / 12.0).sqrt()).abs() < 1e-6);
-    // The floor, independent per point, sets the error: every pair counts.
-    assert_eq!(number("effective_pairs"), 901.0);
+    let effective = number("effective_pairs");
+    assert!(effective > 20.0 && effective < 200.0, "{h}");
     assert!((number("scale_ratio") - 1.0005).abs() < error, "{h}");
     assert_eq!(h["resolvable"], false);
     assert_eq!(h["tolerance"], 5e-4);
@@ -411,12 +414,12 @@ fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
         "{verdict}"
     );
     assert!(verdict.contains("spans only 0.640 nT"), "{verdict}");
-    // A span of about 1.2 nT with the same noise and points would resolve 500 ppm.
+    // A span of a few nT with the same noise and points would resolve 500 ppm.
     let needed = number("span_to_resolve");
-    assert!(needed > 1.0 && needed < 1.5, "{h}");
+    assert!(needed > 2.0 && needed < 8.0, "{h}");
     assert!(verdict.contains(&format!("{needed:.2} nT")), "{verdict}");
-    // The mean difference is still well measured: its error is the floor over √901.
-    assert!(number("mean_difference_std_error") < 5e-4, "{h}");
+    // The mean difference is still well measured: its error is the floor over the groups.
+    assert!(number("mean_difference_std_error") < 1e-3, "{h}");
 
     // A user who cares only about 1 % gets a resolved ratio from the same data.
     let lenient = compare(&reference, &candidate, &["--tolerance", "0.01"]);

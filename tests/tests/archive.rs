@@ -1,7 +1,8 @@
 //! Two servers through the real binary: an observatory (simulated instrument) pushing its
 //! history to an archive. While the archive is down nothing is lost and, once it is back,
 //! everything arrives exactly once; a revoked token is refused and the queue kept; a crash of
-//! the observatory with items waiting loses none of them.
+//! the observatory with items waiting loses none of them; from another observatory the
+//! instrument's history is found through the archive, naming where it came from.
 
 use std::path::Path;
 use std::time::Duration;
@@ -143,6 +144,45 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
         l
     };
     assert_eq!(local[1]["id"], sets[1]["id"], "the same UUID on both");
+
+    // From another observatory (no instrument of its own, a token of its own), the instrument
+    // is found through the archive, its sets named as coming from LAQ.
+    let issued = archive_cli(archive.data_dir(), &["add", "DUR"]);
+    let dur_token = secrets.path().join("dur.token");
+    std::fs::write(&dur_token, issued["token"].as_str().expect("token")).expect("token file");
+    let elsewhere = TaraturaServer::start(&[
+        "--observatory",
+        "DUR",
+        "--archive-url",
+        &url,
+        "--archive-token-file",
+        dur_token.to_str().expect("UTF-8 path"),
+    ])
+    .await;
+    let dur = elsewhere.admin().await;
+    let (_, found) = dur.get(&format!("/api/instruments?serial={serial}")).await;
+    assert_eq!(found.as_array().map(Vec::len), Some(1), "{found}");
+    assert_eq!(found[0]["source"], "archive", "{found}");
+    assert_eq!(found[0]["observatory"], "LAQ");
+    let (_, remote_sets) = dur
+        .get(&format!("/api/instruments/{serial}/coefficients"))
+        .await;
+    let remote_sets = remote_sets.as_array().cloned().unwrap_or_default();
+    assert_eq!(remote_sets.len(), 2, "{remote_sets:?}");
+    assert!(
+        remote_sets
+            .iter()
+            .all(|s| s["source"] == "archive" && s["observatory"] == "LAQ"),
+        "{remote_sets:?}"
+    );
+    // At LAQ itself the same sets are its own, listed once.
+    let (_, own) = laq
+        .get(&format!("/api/instruments/{serial}/coefficients"))
+        .await;
+    let own = own.as_array().cloned().unwrap_or_default();
+    assert_eq!(own.len(), 2, "{own:?}");
+    assert!(own.iter().all(|s| s["source"] == "local"), "{own:?}");
+    drop(elsewhere);
 
     // The token revoked: the next push is refused, and stays queued with the archive's words.
     let revoked = archive_cli(archive.data_dir(), &["revoke", "LAQ"]);

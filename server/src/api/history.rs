@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 use taratura_shared::api::{
     CalibrationEventView, CalibrationSummary, CoefficientSetView, InstrumentSummary, LEMI025,
-    Observatory,
+    Observatory, RecordSource,
 };
 
 use super::calibrations::summary_of;
@@ -96,6 +96,35 @@ async fn instruments(
             .filter(|o| !o.is_empty()),
     };
     let mut found = state.storage.find_instruments(&query).await?;
+    // What the archive knows besides: an instrument calibrated elsewhere is found here too.
+    if let Some(link) = &state.archive {
+        let mut parts = Vec::new();
+        if let Some(serial) = filter.serial {
+            parts.push(format!("serial={serial}"));
+        }
+        if let Some(station) = filter.station {
+            parts.push(format!("station={station}"));
+        }
+        if let Some(observatory) = &query.observatory {
+            parts.push(format!("observatory={observatory}"));
+        }
+        let query_string = if parts.is_empty() {
+            String::new()
+        } else {
+            format!("?{}", parts.join("&"))
+        };
+        if let Some(remote) = crate::archive::lookup::instruments(link, &query_string).await {
+            for mut instrument in remote {
+                let known = found.iter().any(|i| {
+                    i.model == instrument.model && i.serial_number == instrument.serial_number
+                });
+                if !known {
+                    instrument.source = RecordSource::Archive;
+                    found.push(instrument);
+                }
+            }
+        }
+    }
     // Seen during the days asked for: last seen after the first, first seen before the last.
     found.retain(|i| {
         filter
@@ -122,6 +151,17 @@ async fn coefficient_sets(
 ) -> Result<Json<Vec<CoefficientSetView>>, ApiError> {
     let serial = serial_of(&serial)?;
     let mut sets = state.storage.coefficient_sets(LEMI025, serial).await?;
+    // The archive's sets besides, each once (a set this server pushed is there too).
+    if let Some(link) = &state.archive
+        && let Some(remote) = crate::archive::lookup::coefficient_sets(link, serial).await
+    {
+        for mut set in remote {
+            if !sets.iter().any(|s| s.id == set.id) {
+                set.source = RecordSource::Archive;
+                sets.push(set);
+            }
+        }
+    }
     // Oldest first by time; sets stored at the same instant keep the order they were stored.
     sets.sort_by_key(|s| s.time);
     Ok(Json(sets))

@@ -3,30 +3,77 @@
 //! `Authorization: Bearer <archive token>`; the body is one [`ArchiveItem`]. The answer is
 //! `{"stored": true}` for a new item and `{"stored": false}` for one already kept (a retried
 //! push), both 200. A token unknown or revoked: 401, and nothing is stored.
+//!
+//! Lookups with the same token: `GET /api/archive/instruments?serial=…&station=…&observatory=…`
+//! and `GET /api/archive/instruments/{serial}/coefficients`, answered as the local endpoints.
 
 use std::sync::Arc;
 
 use axum::extract::State;
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Path, Query};
 use axum::http::HeaderMap;
-use axum::routing::post;
+use axum::routing::{get, post};
 use axum::{Json, Router};
 use chrono::Utc;
-use taratura_shared::api::{ArchiveItem, ArchiveReceipt, Observatory};
+use taratura_shared::api::{
+    ArchiveItem, ArchiveReceipt, CoefficientSetView, InstrumentSummary, LEMI025, Observatory,
+};
 
 use crate::AppState;
 use crate::api::json::ApiJson;
 use crate::auth::token::{is_well_formed, token_hash};
 use crate::error::ApiError;
-use crate::storage::{InstrumentSighting, NewCoefficientSet};
+use crate::storage::{InstrumentQuery, InstrumentSighting, NewCoefficientSet};
 
 /// The largest push: a session's export with its reference windows.
 const ITEM_LIMIT: usize = 16 * 1024 * 1024;
 
 pub fn router() -> axum::Router<Arc<AppState>> {
-    Router::new().route(
-        "/archive/items",
-        post(receive).layer(axum::extract::DefaultBodyLimit::max(ITEM_LIMIT)),
-    )
+    Router::new()
+        .route(
+            "/archive/items",
+            post(receive).layer(axum::extract::DefaultBodyLimit::max(ITEM_LIMIT)),
+        )
+        .route("/archive/instruments", get(instruments))
+        .route(
+            "/archive/instruments/{serial}/coefficients",
+            get(coefficient_sets),
+        )
+}
+
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Lookup {
+    serial: Option<u32>,
+    station: Option<u8>,
+    observatory: Option<String>,
+}
+
+/// `GET /api/archive/instruments?serial=…&station=…&observatory=…` (an observatory's token).
+async fn instruments(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    query: Result<Query<Lookup>, QueryRejection>,
+) -> Result<Json<Vec<InstrumentSummary>>, ApiError> {
+    observatory_of(&state, &headers).await?;
+    let Query(lookup) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
+    let query = InstrumentQuery {
+        serial_number: lookup.serial,
+        station: lookup.station,
+        observatory: lookup.observatory,
+    };
+    Ok(Json(state.storage.find_instruments(&query).await?))
+}
+
+/// `GET /api/archive/instruments/{serial}/coefficients` (an observatory's token).
+async fn coefficient_sets(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    Path(serial): Path<u32>,
+) -> Result<Json<Vec<CoefficientSetView>>, ApiError> {
+    observatory_of(&state, &headers).await?;
+    Ok(Json(state.storage.coefficient_sets(LEMI025, serial).await?))
 }
 
 /// The observatory whose token is in `headers`, or a 401 that says why.

@@ -7,9 +7,12 @@
 //! --archive-token-file FILE` puts every coefficient set it records and every session that
 //! ends into a durable outbox in its own database, and a task delivers them in order, retried
 //! with back-off, idempotent by UUID: nothing is lost while the archive or the network is down,
-//! nothing is stored twice when a delivery is retried.
+//! nothing is stored twice when a delivery is retried. An instrument's history is looked up
+//! in the archive too, so that it is found from any observatory, each record naming where it
+//! came from.
 
 pub mod ingest;
+pub mod lookup;
 pub mod outbox;
 
 use std::path::Path;

@@ -263,8 +263,9 @@ pub fn compare_pairs_with(
     let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
     // Equal rounded values share one rounding error (a sensor standing still reads the same
     // value many times): the floor counts each group of equal values once, with its weight.
-    let candidate_groups = RoundingGroups::of(candidate, q_c, mean_x, reference);
-    let reference_groups = RoundingGroups::of(reference, q_r, mean_x, reference);
+    let candidate_order = self::level_order(candidate);
+    let candidate_groups = RoundingGroups::of(candidate, &candidate_order, q_c, mean_x, reference);
+    let reference_groups = RoundingGroups::of(reference, &level_order, q_r, mean_x, reference);
     let slope_floor = (q_c * q_c * candidate_groups.leverage
         + scale_ratio * scale_ratio * q_r * q_r * reference_groups.leverage)
         / 12.0
@@ -423,40 +424,61 @@ struct RoundingGroups {
 }
 
 impl RoundingGroups {
-    fn of(values: &[f64], q: f64, mean_x: f64, reference: &[f64]) -> RoundingGroups {
+    /// The groups of `values` rounded to `q`; `order` lists the indices of `values` in
+    /// increasing value (so that equal values are neighbours), `reference` gives each point's
+    /// leverage about `mean_x`.
+    fn of(
+        values: &[f64],
+        order: &[usize],
+        q: f64,
+        mean_x: f64,
+        reference: &[f64],
+    ) -> RoundingGroups {
+        let mut sum = RoundingGroups {
+            leverage: 0.0,
+            multiplicity: 0.0,
+        };
         if q <= 0.0 {
-            return RoundingGroups {
-                leverage: 0.0,
-                multiplicity: 0.0,
+            return sum;
+        }
+        let mut current: Option<(i64, f64, f64)> = None;
+        for &i in order {
+            // Values are finite and the grid is one they sit on: the step count fits an i64.
+            let step = (values[i] / q).round() as i64;
+            let dx = reference[i] - mean_x;
+            current = match current {
+                Some((s, leverage, n)) if s == step => Some((s, leverage + dx, n + 1.0)),
+                Some((_, leverage, n)) => {
+                    sum.leverage += leverage * leverage;
+                    sum.multiplicity += n * n;
+                    Some((step, dx, 1.0))
+                }
+                None => Some((step, dx, 1.0)),
             };
         }
-        let mut groups: std::collections::HashMap<i64, (f64, f64)> =
-            std::collections::HashMap::new();
-        for (&value, &x) in values.iter().zip(reference) {
-            // Values are finite and the grid is one they sit on: the step count fits an i64.
-            let step = (value / q).round() as i64;
-            let group = groups.entry(step).or_insert((0.0, 0.0));
-            group.0 += x - mean_x;
-            group.1 += 1.0;
+        if let Some((_, leverage, n)) = current {
+            sum.leverage += leverage * leverage;
+            sum.multiplicity += n * n;
         }
-        groups.values().fold(
-            RoundingGroups {
-                leverage: 0.0,
-                multiplicity: 0.0,
-            },
-            |sum, &(dx, n)| RoundingGroups {
-                leverage: sum.leverage + dx * dx,
-                multiplicity: sum.multiplicity + n * n,
-            },
-        )
+        sum
     }
 }
 
 /// Indices of the reference values in increasing level (ties in time order).
 fn level_order(reference: &[f64]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..reference.len()).collect();
-    order.sort_by(|&i, &j| reference[i].total_cmp(&reference[j]));
-    order
+    // Sorting (key, index) pairs of plain integers, without an indirection per comparison, is
+    // several times faster than sorting indices by their values; the index breaks ties, so the
+    // order is the stable one. The key orders as `f64::total_cmp` does.
+    let mut keyed: Vec<(i64, usize)> = reference
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let bits = v.to_bits() as i64;
+            (bits ^ ((((bits >> 63) as u64) >> 1) as i64), i)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 /// How many points count as one independent point, from the lag-1 autocorrelation ρ of the
@@ -667,6 +689,24 @@ mod tests {
         );
         assert!(exact.resolvable, "{}", exact.verdict);
         assert!(exact.verdict.starts_with("resolved: "), "{}", exact.verdict);
+    }
+
+    #[test]
+    fn the_level_order_is_the_stable_total_order() {
+        let values = [
+            3.0,
+            -0.0,
+            0.0,
+            -2.5,
+            3.0,
+            f64::NEG_INFINITY,
+            1e-300,
+            -1e-300,
+            3.0,
+        ];
+        let mut expected: Vec<usize> = (0..values.len()).collect();
+        expected.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
+        assert_eq!(level_order(&values), expected);
     }
 
     #[test]
