@@ -120,8 +120,9 @@ fn scenario(draws: &mut Draws, minutes: i64) -> Scenario {
     Scenario {
         ratio,
         gap_seconds: gaps.iter().map(|g| g.end - g.start).sum::<i64>() as usize / 10,
-        reference: convert(&reference, "REF"),
-        candidate: convert(&candidate, "LEM"),
+        // Both at the observatory: the comparison refuses files of different stations.
+        reference: convert(&reference, "LAQ"),
+        candidate: convert(&candidate, "LAQ"),
     }
 }
 
