@@ -263,7 +263,8 @@ pub fn compare_pairs_with(
     let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
     // Equal rounded values share one rounding error (a sensor standing still reads the same
     // value many times): the floor counts each group of equal values once, with its weight.
-    let candidate_order = self::level_order(candidate);
+    // The candidate follows the reference closely: from its order, the sort has little to do.
+    let candidate_order = level_order_from(candidate, level_order.iter().copied());
     let candidate_groups = RoundingGroups::of(candidate, &candidate_order, q_c, mean_x, reference);
     let reference_groups = RoundingGroups::of(reference, &level_order, q_r, mean_x, reference);
     let slope_floor = (q_c * q_c * candidate_groups.leverage
@@ -466,14 +467,20 @@ impl RoundingGroups {
 
 /// Indices of the reference values in increasing level (ties in time order).
 fn level_order(reference: &[f64]) -> Vec<usize> {
+    level_order_from(reference, 0..reference.len())
+}
+
+/// [`level_order`] of `values`, sorting from the arrangement `start` (every index once): the
+/// result is the same whatever the start, and a start that is nearly in order already (the
+/// candidate taken in the reference's level order) sorts in nearly linear time.
+fn level_order_from(values: &[f64], start: impl IntoIterator<Item = usize>) -> Vec<usize> {
     // Sorting (key, index) pairs of plain integers, without an indirection per comparison, is
     // several times faster than sorting indices by their values; the index breaks ties, so the
     // order is the stable one. The key orders as `f64::total_cmp` does.
-    let mut keyed: Vec<(i64, usize)> = reference
-        .iter()
-        .enumerate()
-        .map(|(i, v)| {
-            let bits = v.to_bits() as i64;
+    let mut keyed: Vec<(i64, usize)> = start
+        .into_iter()
+        .map(|i| {
+            let bits = values[i].to_bits() as i64;
             (bits ^ ((((bits >> 63) as u64) >> 1) as i64), i)
         })
         .collect();
@@ -707,6 +714,12 @@ mod tests {
         let mut expected: Vec<usize> = (0..values.len()).collect();
         expected.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
         assert_eq!(level_order(&values), expected);
+        let reversed = (0..values.len()).rev();
+        assert_eq!(
+            level_order_from(&values, reversed),
+            expected,
+            "whatever the start"
+        );
     }
 
     #[test]
