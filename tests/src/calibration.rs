@@ -145,7 +145,13 @@ impl<'a> Operator<'a> {
         // A turned sensor reads at the edge of the range: the first null brings it in from the
         // reference F, the second from a settled reading (K1 as stored is 0.1 % off).
         self.must(json!({"action": "null"})).await;
-        for _ in 0..6 {
+        // One DAC code moves the axis by K1 ≈ 2.2 nT: with the field half-way between two
+        // codes no code is within ±1 nT, and only the field's own drift helps — as an operator
+        // at the pillar would, wait a little between tries.
+        for attempt in 0..30 {
+            if attempt >= 6 {
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
             self.must(json!({"action": "null"})).await;
             let (code, answer) = self.send(json!({"action": "record"})).await;
             if code == 409 {
@@ -171,7 +177,7 @@ impl<'a> Operator<'a> {
             })
             .unwrap_or_default();
         panic!(
-            "the axis did not null within ±1 nT; last error {}, checks {}, latest entries {notes:#?}",
+            "the axis did not null within ±1 nT in 30 tries; last error {}, checks {}, latest entries {notes:#?}",
             view["last_error"], view["checks"]
         );
     }
