@@ -222,7 +222,12 @@ async fn mount_and_confirm(c: &Client, preset: &str) -> anyhow::Result<()> {
 /// Null, then record, until the record is accepted.
 async fn null_and_record(c: &Client) -> anyhow::Result<()> {
     let mut reasons = Vec::new();
-    for _ in 0..6 {
+    // One DAC code moves the axis by K1 ≈ 2.2 nT: with the field half-way between two codes
+    // no code is within ±1 nT until the field drifts; wait a little between later tries.
+    for attempt in 0..30 {
+        if attempt >= 6 {
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
         let before = shown(c).await?;
         let after = act(c, "null").await?;
         ensure!(
