@@ -245,6 +245,9 @@ async fn read_coefficients_when_streaming(state: Arc<AppState>) {
             return;
         }
     }
+    // The serial number first (its own stop of acquisition): both reads are over before the
+    // coefficients are shown, so a client that waits for them sees no gap after.
+    crate::history::serial_number(&state, &instrument).await;
     match crate::commands::read_coefficients(&instrument).await {
         Ok(coefficients) => {
             tracing::info!("instrument coefficients read");

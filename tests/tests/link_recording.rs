@@ -70,8 +70,8 @@ async fn the_lemibin_file_has_the_exact_header_and_169_byte_records() {
         if let Some(previous) = previous {
             let step = (mark - previous).num_seconds();
             assert!(step >= 1, "record {i} is not after the previous one");
-            // The only hole: acquisition stopped while the server read the coefficients at
-            // start-up (the instrument's clock runs on).
+            // The only holes: acquisition stopped while the server read the serial number and
+            // the coefficients at start-up (the instrument's clock runs on).
             jumps += usize::from(step > 1);
         }
         previous = Some(mark);
@@ -85,7 +85,7 @@ async fn the_lemibin_file_has_the_exact_header_and_169_byte_records() {
                 .expect("year")
         );
     }
-    assert!(jumps <= 1, "{jumps} holes in the recording");
+    assert!(jumps <= 2, "{jumps} holes in the recording");
     let decoded = LemiBinReader::new(&bytes)
         .expect("reader")
         .filter(|r| r.is_ok())
