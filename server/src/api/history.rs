@@ -25,7 +25,7 @@ use axum::response::Html;
 use axum::routing::get;
 use axum::{Json, Router};
 use chrono::Utc;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use serde_json::json;
 use taratura_shared::api::{
     CalibrationEventView, CalibrationSummary, CoefficientSetView, InstrumentSummary, LEMI025,
@@ -37,6 +37,7 @@ use super::json::ApiJson;
 use crate::AppState;
 use crate::auth::{CurrentUser, Operator};
 use crate::error::ApiError;
+use crate::history::export::SessionExport;
 use crate::storage::{CalibrationRecord, InstrumentQuery, NewAuditEntry};
 
 pub fn router() -> Router<Arc<AppState>> {
@@ -182,17 +183,6 @@ async fn calibrations(
     ))
 }
 
-/// A session whole: what `export` answers and the certificate is made from.
-#[derive(Debug, Serialize)]
-struct SessionExport {
-    /// Names this document's layout, for the tools that read it.
-    format: &'static str,
-    id: i64,
-    exported: chrono::DateTime<Utc>,
-    record: CalibrationRecord,
-    entries: Vec<CalibrationEventView>,
-}
-
 async fn stored_session(
     state: &AppState,
     id: i64,
@@ -210,15 +200,12 @@ async fn export(
     _user: CurrentUser,
     Path(id): Path<i64>,
 ) -> Result<Json<serde_json::Value>, ApiError> {
-    let (record, entries) = stored_session(&state, id).await?;
-    let export = SessionExport {
-        format: "taratura-session/1",
-        id,
-        exported: Utc::now(),
-        record,
-        entries,
-    };
-    serde_json::to_value(export)
+    let stored = state
+        .storage
+        .get_calibration(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no calibration session {id}")))?;
+    serde_json::to_value(SessionExport::of(stored, Utc::now()))
         .map(Json)
         .map_err(|e| ApiError::Internal(e.into()))
 }

@@ -14,6 +14,7 @@ use taratura_shared::api::{ArchiveItem, ArchiveReceipt, CoefficientSetView};
 
 use super::ArchiveLink;
 use crate::AppState;
+use crate::history::export::SessionExport;
 
 /// The longest wait between two attempts.
 const MAX_BACKOFF: Duration = Duration::from_secs(300);
@@ -75,13 +76,13 @@ pub async fn enqueue_session(state: &AppState, id: i64) {
         return;
     };
     let serial_number = stored.record.instrument.serial_number.map(u32::from);
-    let export = serde_json::json!({
-        "format": "taratura-session/1",
-        "id": id,
-        "exported": Utc::now(),
-        "record": stored.record,
-        "entries": stored.entries,
-    });
+    let export = match serde_json::to_value(SessionExport::of(stored, Utc::now())) {
+        Ok(export) => export,
+        Err(error) => {
+            tracing::error!(%error, id, "the session cannot be encoded for the archive");
+            return;
+        }
+    };
     enqueue(
         state,
         &ArchiveItem::Calibration {

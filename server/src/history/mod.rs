@@ -7,6 +7,7 @@
 //! is logged and reported in the server log, the write it follows stays done.
 
 pub mod certificate;
+pub mod export;
 
 use std::sync::{Mutex, RwLock};
 
