@@ -814,13 +814,48 @@ mod tests {
     /// The standard error is calibrated, not just small: over many synthetic pairs with a
     /// known ratio, offset and noise, rounded to 0.01 nT, the true ratio falls within ±2
     /// standard errors about 95 % of the time.
+    /// How often |z| ≤ 2 over `trials` draws, each giving z = (found − truth)/stated error.
+    struct Coverage {
+        within: usize,
+        trials: usize,
+        worst: f64,
+    }
+
+    impl Coverage {
+        fn of(trials: usize, mut z_of_draw: impl FnMut() -> f64) -> Coverage {
+            let mut coverage = Coverage {
+                within: 0,
+                trials,
+                worst: 0.0,
+            };
+            for _ in 0..trials {
+                let z = z_of_draw().abs();
+                coverage.worst = coverage.worst.max(z);
+                coverage.within += usize::from(z <= 2.0);
+            }
+            eprintln!("{coverage}");
+            coverage
+        }
+
+        fn share(&self) -> f64 {
+            self.within as f64 / self.trials as f64
+        }
+    }
+
+    impl std::fmt::Display for Coverage {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(
+                f,
+                "{} of {} draws within ±2 standard errors (worst |z| {:.2})",
+                self.within, self.trials, self.worst
+            )
+        }
+    }
+
     #[test]
     fn the_standard_error_is_calibrated_over_many_draws() {
         let mut draws = Draws(0x7A7A_7A7A);
-        let trials = 500;
-        let mut within = 0;
-        let mut worst: f64 = 0.0;
-        for _ in 0..trials {
+        let coverage = Coverage::of(500, || {
             let n = draws.uniform(200.0, 3000.0) as usize;
             let ratio = draws.uniform(0.999, 1.001);
             let offset = draws.uniform(-50.0, 50.0);
@@ -845,18 +880,9 @@ mod tests {
                 ));
             }
             let c = compare_pairs("H", &reference, &candidate).expect("comparison");
-            let z = (c.scale_ratio - ratio) / c.scale_ratio_std_error;
-            worst = worst.max(z.abs());
-            if z.abs() <= 2.0 {
-                within += 1;
-            }
-        }
-        let share = within as f64 / trials as f64;
-        eprintln!("{within} of {trials} draws within ±2 standard errors (worst |z| {worst:.2})");
-        assert!(
-            (0.92..=0.98).contains(&share),
-            "{within} of {trials} within ±2 standard errors (worst |z| {worst:.1})"
-        );
+            (c.scale_ratio - ratio) / c.scale_ratio_std_error
+        });
+        assert!((0.92..=0.98).contains(&coverage.share()), "{coverage}");
     }
 
     /// A calibration's rotations: the sensor stands still at a few positions tens of µT apart,
@@ -866,10 +892,7 @@ mod tests {
     #[test]
     fn the_standard_error_is_calibrated_for_a_sensor_at_fixed_positions() {
         let mut draws = Draws(0x5EED_0003);
-        let trials = 500;
-        let mut within = 0;
-        let mut worst: f64 = 0.0;
-        for _ in 0..trials {
+        let coverage = Coverage::of(500, || {
             let positions = 2 + (draws.next_u64() % 5) as usize;
             let readings = 10 + (draws.next_u64() % 60) as usize;
             let ratio = draws.uniform(0.999, 1.001);
@@ -888,18 +911,9 @@ mod tests {
                 }
             }
             let c = compare_pairs("X", &reference, &candidate).expect("comparison");
-            let z = (c.scale_ratio - ratio) / c.scale_ratio_std_error;
-            worst = worst.max(z.abs());
-            if z.abs() <= 2.0 {
-                within += 1;
-            }
-        }
-        let share = within as f64 / trials as f64;
-        eprintln!("{within} of {trials} draws within ±2 standard errors (worst |z| {worst:.2})");
-        assert!(
-            (0.92..=0.99).contains(&share),
-            "{within} of {trials} within ±2 standard errors (worst |z| {worst:.1})"
-        );
+            (c.scale_ratio - ratio) / c.scale_ratio_std_error
+        });
+        assert!((0.92..=0.99).contains(&coverage.share()), "{coverage}");
     }
 
     #[test]
