@@ -15,6 +15,7 @@
 //! names the positions for the wizard.
 
 mod condition;
+pub mod def;
 pub mod error;
 pub mod fit;
 mod jacobian;
@@ -26,6 +27,7 @@ pub mod pair;
 pub mod result;
 mod student;
 
+pub use def::{DefField, NOT_WRITTEN, def_fields};
 pub use error::{PairProblem, VectorError};
 pub use fit::{CONDITION_LIMIT, FitOptions, fit, fit_with};
 pub use lines::{LineError, VectorReading, parse_pair_line, parse_pairs, parse_readings};
