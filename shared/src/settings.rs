@@ -54,6 +54,16 @@ pub struct Tolerances {
     /// difference is within this: the instrument keeps K1 and K2 as 32-bit floats
     /// (≈ 6e-8 relative rounding).
     pub coefficient_match_rel: f64,
+    /// Scalar calibration (the optional part after part 2): every axis must read within ±this
+    /// (nT) over a position's window. One DAC code is ≈ 2.15 nT and the one-step null leaves at
+    /// most half a code, so 2 nT always admits the best code; the K2 term the nine parameters
+    /// cannot absorb, `(ε2 − ε1)·r`, is then below a picotesla (docs/vector-calibration.md).
+    pub vector_null_max_nt: f64,
+    /// Scalar calibration: the measured field direction must be within this angle (degrees) of
+    /// the one the named position gives at the site's inclination (from part 2's meridian
+    /// position). Adjacent headings of the 48 positions are ≈ 24° apart at I = 57°; a few
+    /// arc-minutes of hand error pass.
+    pub vector_direction_max_deg: f64,
 }
 
 impl Default for Tolerances {
@@ -73,6 +83,8 @@ impl Default for Tolerances {
             reading_resolution_nt: 0.01,
             k2_max_iterations: 5,
             coefficient_match_rel: 1e-6,
+            vector_null_max_nt: 2.0,
+            vector_direction_max_deg: 10.0,
         }
     }
 }

@@ -97,6 +97,24 @@ pub struct StartCalibration {
     /// (default true).
     #[serde(default)]
     pub restore_dac: Option<bool>,
+    /// Plan the scalar calibration after part 2 (default: not planned): offsets, scale factors
+    /// and non-orthogonality from `orientations` level positions, shown and exported, not
+    /// written to the instrument.
+    #[serde(default)]
+    pub vector_calibration: Option<VectorCalibrationRequest>,
+}
+
+fn cube_rotations() -> usize {
+    24
+}
+
+/// The `vector_calibration` key of a start body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VectorCalibrationRequest {
+    /// 12, 24 (the cube rotations, the default) or 48 level positions.
+    #[serde(default = "cube_rotations")]
+    pub orientations: usize,
 }
 
 /// `POST /api/calibrations/{id}/actions` body.
@@ -109,7 +127,8 @@ pub enum CalibrationAction {
     Confirm {},
     /// `null`: the one-step null of the step's axis.
     Null {},
-    /// `field_stability`, `null`, `reference_field`, `k2_baseline`, `k2_measure`: measure.
+    /// `field_stability`, `null`, `reference_field`, `k2_baseline`, `k2_measure`: measure;
+    /// `vector_position`: the sensor is in the named position — null every axis and measure.
     Record {},
     /// `write_k1`, `write_k2`: write what this procedure computed.
     Write {
@@ -127,7 +146,8 @@ pub enum CalibrationAction {
         #[serde(default)]
         note: Option<String>,
     },
-    /// `comparison`: leave part 3 out.
+    /// `comparison`: leave part 3 out; `vector_position`: leave the remaining positions of the
+    /// scalar calibration out (those recorded are fitted).
     Skip {},
     /// Go back to `step` and measure it again.
     Remeasure { step: StepId },
@@ -304,7 +324,21 @@ mod tests {
         )
         .expect("full body");
         assert_eq!(s.k2_axes, Some(vec![Axis::X]));
+        assert_eq!(s.vector_calibration, None);
         assert!(serde_json::from_str::<StartCalibration>(r#"{"notes":"typo"}"#).is_err());
+        let s: StartCalibration =
+            serde_json::from_str(r#"{"vector_calibration":{"orientations":48}}"#).expect("opt-in");
+        assert_eq!(
+            s.vector_calibration,
+            Some(VectorCalibrationRequest { orientations: 48 })
+        );
+        let s: StartCalibration =
+            serde_json::from_str(r#"{"vector_calibration":{}}"#).expect("default count");
+        assert_eq!(s.vector_calibration.map(|v| v.orientations), Some(24));
+        assert!(
+            serde_json::from_str::<StartCalibration>(r#"{"vector_calibration":{"positions":24}}"#)
+                .is_err()
+        );
     }
 
     #[test]

@@ -16,7 +16,7 @@ pub mod user;
 pub use audit::AuditEntry;
 pub use calibration::{
     BusyView, CalibrationAction, CalibrationEventView, CalibrationStatus, CalibrationSummary,
-    CalibrationView, ComparisonDay, InstrumentIdentity, StartCalibration,
+    CalibrationView, ComparisonDay, InstrumentIdentity, StartCalibration, VectorCalibrationRequest,
 };
 pub use command::{CommandOutcome, CommandRequest, InstrumentCommand};
 pub use control::{ControlStatus, TakeControl};

@@ -58,7 +58,12 @@ impl Procedure {
                     | Precondition::ReferenceSamples { .. }
                     | Precondition::StepMatchesPlan { .. }
                     | Precondition::CoefficientMatches { .. }
-                    | Precondition::ObservationFresh => return None,
+                    | Precondition::ObservationFresh
+                    // Judged on the position's own window: live, a turned sensor reads at the
+                    // edge of the range until the record nulls it.
+                    | Precondition::VectorNull { .. }
+                    | Precondition::VectorDirection
+                    | Precondition::VectorReferenceSamples => return None,
                 };
                 Some(p.status(value, limit))
             })

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::error::ProcedureError;
 use super::per_axis::PerAxis;
 use crate::Axis;
+use crate::coefficients::Coefficients;
 use crate::settings::Tolerances;
 
 /// Difference of total field between the reference magnetometer's pillar and the sensor
@@ -16,6 +17,44 @@ pub struct SiteDifference {
     pub delta_f_nt: f64,
     /// Its standard uncertainty (nT).
     pub u_nt: f64,
+}
+
+/// The orientation counts a scalar calibration offers: `6·k` level positions with `k` = 2, 4
+/// and 8 headings per face (`crate::vector::level_positions`).
+pub const VECTOR_ORIENTATIONS: [usize; 3] = [12, 24, 48];
+
+/// The optional scalar calibration after part 2 (docs/vector-calibration.md): the sensor set in
+/// `orientations` level positions, a settled window in each, and a fit of the nine parameters.
+/// Its result is shown and exported, never written to the instrument.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VectorConfig {
+    /// How many positions: 12, 24 (the cube rotations) or 48.
+    pub orientations: usize,
+    /// The instrument's coefficients at the start, for the `.def` fields the fit would change
+    /// (offsets and non-orthogonality terms are not changed by the session, so these are the
+    /// ones in force; K1 comes from the procedure's writes).
+    #[serde(default)]
+    pub coefficients: Option<Coefficients>,
+}
+
+impl VectorConfig {
+    /// `orientations` positions, without the instrument's coefficients.
+    pub fn new(orientations: usize) -> Self {
+        VectorConfig {
+            orientations,
+            coefficients: None,
+        }
+    }
+
+    /// Headings per face of the level positions.
+    pub fn headings_per_face(&self) -> usize {
+        self.orientations / 6
+    }
+
+    /// The positions to set, in order.
+    pub fn positions(&self) -> Vec<crate::vector::LevelPosition> {
+        crate::vector::level_positions(self.headings_per_face())
+    }
 }
 
 fn default_k1_order() -> Vec<Axis> {
@@ -63,6 +102,9 @@ pub struct ProcedureConfig {
     /// An alignment is confirmed only on an observation at most this old (s).
     #[serde(default = "default_observation_age")]
     pub observation_max_age_s: f64,
+    /// The scalar calibration after part 2; `None`: not planned (the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vector: Option<VectorConfig>,
 }
 
 impl ProcedureConfig {
@@ -78,6 +120,7 @@ impl ProcedureConfig {
             check_field_before_start: true,
             comparison: true,
             observation_max_age_s: default_observation_age(),
+            vector: None,
         }
     }
 
@@ -123,6 +166,11 @@ impl ProcedureConfig {
             ("tolerances.reference_window_s", t.reference_window_s),
             ("tolerances.reading_resolution_nt", t.reading_resolution_nt),
             ("tolerances.coefficient_match_rel", t.coefficient_match_rel),
+            ("tolerances.vector_null_max_nt", t.vector_null_max_nt),
+            (
+                "tolerances.vector_direction_max_deg",
+                t.vector_direction_max_deg,
+            ),
             ("observation_max_age_s", self.observation_max_age_s),
         ] {
             if !value.is_finite() || value < 0.0 {
@@ -137,6 +185,15 @@ impl ProcedureConfig {
         }
         if t.k2_max_iterations == 0 {
             return bad("tolerances.k2_max_iterations must be at least 1".to_string());
+        }
+        if let Some(vector) = &self.vector
+            && !VECTOR_ORIENTATIONS.contains(&vector.orientations)
+        {
+            return bad(format!(
+                "vector.orientations must be one of {VECTOR_ORIENTATIONS:?} (level positions, \
+                 2, 4 or 8 headings on each of the six faces), got {}",
+                vector.orientations
+            ));
         }
         if let Some(sd) = self.site_difference
             && (!sd.delta_f_nt.is_finite() || !sd.u_nt.is_finite() || sd.u_nt < 0.0)

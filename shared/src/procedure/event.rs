@@ -96,6 +96,20 @@ pub enum Event {
         #[serde(default)]
         after: Option<Box<ComparisonReport>>,
     },
+    /// Scalar calibration: level position `number` recorded with every axis nulled — the DAC
+    /// codes held and the settled reading windows (instrument order), the window's first and
+    /// last sample time, and the reference samples covering it; dated at the window's middle.
+    VectorPositionRecorded {
+        number: u32,
+        time: DateTime<Utc>,
+        interval: [DateTime<Utc>; 2],
+        dac: [i32; 3],
+        readings: [WindowStats; 3],
+        reference: Vec<Sample>,
+    },
+    /// Leave out the remaining positions of the scalar calibration (the recorded ones are
+    /// fitted when there are enough).
+    SkipVector,
     /// Go back and redo `step`, discarding it and every record depending on it.
     Remeasure { step: StepId },
     /// Leave out part 3.
@@ -117,6 +131,8 @@ impl Event {
             Event::K2IterationMeasured { .. } => "k2_iteration_measured",
             Event::K2Written { .. } => "k2_written",
             Event::ComparisonRecorded { .. } => "comparison_recorded",
+            Event::VectorPositionRecorded { .. } => "vector_position_recorded",
+            Event::SkipVector => "skip_vector",
             Event::Remeasure { .. } => "remeasure",
             Event::SkipComparison => "skip_comparison",
             Event::Abort { .. } => "abort",

@@ -13,7 +13,10 @@
 //! 3. part 2: orient in the meridian; then rounds of a baseline (DAC0 of all axes), a K
 //!    measurement of every axis not yet within tolerance, and the write of their new K2, until
 //!    every axis is within tolerance;
-//! 4. part 3, the comparison (optional; can be skipped).
+//! 4. the scalar calibration (optional, off by default): the sensor in 12, 24 or 48 level
+//!    positions, every axis nulled in each, a settled window and the reference F over it; the
+//!    fit of offsets, scale factors and non-orthogonality is shown, never written;
+//! 5. part 3, the comparison (optional; can be skipped).
 //!
 //! [`Procedure::apply`] refuses an event with a typed [`ProcedureError`] and then leaves the
 //! procedure unchanged. Times come in with the events: the procedure has no clock.
@@ -32,14 +35,16 @@ mod part1;
 mod part2;
 mod plan;
 mod remeasure;
+mod vector_part;
 
-pub use config::{ProcedureConfig, SiteDifference};
+pub use config::{ProcedureConfig, SiteDifference, VECTOR_ORIENTATIONS, VectorConfig};
 pub use error::ProcedureError;
 pub use event::{Confirmation, Event, Observation, Outcome};
 pub use per_axis::PerAxis;
 pub use precondition::{Coefficient, Precondition, PreconditionStatus};
 pub use results::{K2AxisResult, ProcedureResults};
 pub use step::{InputKind, Part, Position, Step, StepDirection, StepId};
+pub use vector_part::{VectorPositionSummary, VectorResults};
 
 use serde::{Deserialize, Serialize};
 
@@ -47,7 +52,7 @@ use crate::math::MathError;
 use crate::math::window::{FieldExtremes, FieldRangeCheck};
 use record::{
     AbortRecord, CoefficientWrite, ComparisonRecord, ConfirmRecord, K1AxisRecord, K2Round,
-    RemeasureRecord,
+    RemeasureRecord, VectorRecords,
 };
 
 /// A calibration procedure in progress: its configuration and the records of the steps done.
@@ -61,6 +66,9 @@ pub struct Procedure {
     k1_written: Option<CoefficientWrite>,
     k2_oriented: Option<ConfirmRecord>,
     k2_rounds: Vec<K2Round>,
+    /// The scalar calibration (empty unless planned).
+    #[serde(default, skip_serializing_if = "VectorRecords::is_empty")]
+    vector: VectorRecords,
     comparison: Option<ComparisonRecord>,
     aborted: Option<AbortRecord>,
     last_observation: Option<Observation>,
@@ -82,6 +90,7 @@ impl Procedure {
             k1_written: None,
             k2_oriented: None,
             k2_rounds: Vec::new(),
+            vector: VectorRecords::default(),
             comparison: None,
             aborted: None,
             last_observation: None,
@@ -103,6 +112,11 @@ impl Procedure {
     /// Part-2 rounds.
     pub fn k2_rounds(&self) -> &[K2Round] {
         &self.k2_rounds
+    }
+
+    /// The scalar calibration's records.
+    pub fn vector_records(&self) -> &VectorRecords {
+        &self.vector
     }
 
     /// Every coefficient write so far.
@@ -224,6 +238,28 @@ impl Procedure {
                     (StepId::WriteK2 { iteration }, Event::K2Written { time, k2 }) => {
                         self.write_k2(iteration, time, k2)?
                     }
+                    (
+                        StepId::VectorPosition {
+                            number: step_number,
+                        },
+                        Event::VectorPositionRecorded {
+                            number,
+                            time,
+                            interval,
+                            dac,
+                            readings,
+                            reference,
+                        },
+                    ) => self.record_vector_position(
+                        step_number,
+                        number,
+                        time,
+                        interval,
+                        dac,
+                        readings,
+                        &reference,
+                    )?,
+                    (StepId::VectorPosition { .. }, Event::SkipVector) => self.skip_vector(),
                     (
                         StepId::Comparison,
                         Event::ComparisonRecorded {

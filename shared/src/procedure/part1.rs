@@ -42,7 +42,7 @@ pub(super) fn relative_difference(written: f64, expected: f64) -> f64 {
 }
 
 impl Procedure {
-    fn merged_extremes(
+    pub(super) fn merged_extremes(
         &self,
         step: StepId,
         samples: &[Sample],

@@ -22,6 +22,9 @@ impl Procedure {
         if let Some(step) = self.part2_step() {
             return step;
         }
+        if let Some(step) = self.vector_step() {
+            return step;
+        }
         if self.config.comparison && self.comparison.is_none() {
             return StepId::Comparison;
         }
@@ -248,6 +251,25 @@ impl Procedure {
                     .to_string(),
                 vec![InputKind::K2Written],
             ),
+            StepId::VectorPosition { number } => {
+                let total = self.config.vector.as_ref().map_or(0, |v| v.orientations);
+                let words = self
+                    .vector_position_of(number)
+                    .map_or_else(|| "as listed".to_string(), |p| p.description());
+                (
+                    format!(
+                        "Scalar calibration, position {number} of {total}: set the sensor on the \
+                         level plate {words} (the headings from the magnetic-meridian mark), \
+                         then record. The server restarts acquisition (the firmware \
+                         compensates), nulls every axis within ±{} nT, waits {} s and averages \
+                         {} s, with the reference F over the same window. The fit of offsets, \
+                         scale factors and non-orthogonality is shown and exported, not written \
+                         to the instrument. Skip leaves the remaining positions out.",
+                        t.vector_null_max_nt, t.settling_s, t.reading_window_s
+                    ),
+                    vec![InputKind::VectorPosition],
+                )
+            }
             StepId::Comparison => (
                 "Install the instrument next to the reference vector magnetometer and record \
                  the comparison interval (or skip part 3)."
@@ -265,6 +287,10 @@ impl Procedure {
             inputs,
             suggested_null: self.suggested_null(id),
             k2_plan,
+            vector_position: match id {
+                StepId::VectorPosition { number } => self.vector_position_of(number),
+                _ => None,
+            },
         }
     }
 
@@ -352,6 +378,19 @@ impl Procedure {
                         },
                         t.coefficient_match_rel,
                     ));
+                }
+            }
+            StepId::VectorPosition { .. } => {
+                for axis in Axis::ALL {
+                    list.push((Precondition::VectorNull { axis }, t.vector_null_max_nt));
+                }
+                list.push((
+                    Precondition::VectorReferenceSamples,
+                    t.reference_min_samples as f64,
+                ));
+                list.push((Precondition::FieldRange, t.field_range_max_nt));
+                if self.site_inclination_deg().is_some() {
+                    list.push((Precondition::VectorDirection, t.vector_direction_max_deg));
                 }
             }
             StepId::K2Orient | StepId::Comparison | StepId::Done | StepId::Aborted => {}

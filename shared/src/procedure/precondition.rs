@@ -56,6 +56,15 @@ pub enum Precondition {
     },
     /// Age of the last observation (s) ≤ the limit: an alignment is confirmed on fresh data.
     ObservationFresh,
+    /// Scalar calibration: `|mean reading|` of an axis over the position's window ≤ the
+    /// vector null tolerance (every axis nulled).
+    VectorNull { axis: Axis },
+    /// Scalar calibration: the angle (degrees) between the measured field direction and the
+    /// named position's at the site's inclination ≤ the limit.
+    VectorDirection,
+    /// Scalar calibration: reference samples in the position's window ≥ the minimum
+    /// (`value ≥ limit`).
+    VectorReferenceSamples,
 }
 
 impl Precondition {
@@ -63,6 +72,7 @@ impl Precondition {
     fn passes(&self, value: f64, limit: f64) -> bool {
         match self {
             Precondition::ReferenceSamples { .. }
+            | Precondition::VectorReferenceSamples
             | Precondition::StepCode {
                 direction: StepDirection::Minus,
                 ..
@@ -111,6 +121,15 @@ impl Precondition {
                 axis.name().to_lowercase()
             ),
             Precondition::ObservationFresh => format!("last observation at most {limit} s old"),
+            Precondition::VectorNull { axis } => {
+                format!("{axis} nulled: window mean within ±{limit} nT")
+            }
+            Precondition::VectorDirection => {
+                format!("field direction within {limit}° of the named position's")
+            }
+            Precondition::VectorReferenceSamples => {
+                format!("at least {limit} reference samples in the position's window")
+            }
         }
     }
 

@@ -12,6 +12,7 @@ use crate::comparison::ComparisonReport;
 use crate::math::k1::{K1Measurement, K1Result};
 use crate::math::k2::{K2Iteration, K2StepPlan};
 use crate::math::window::WindowStats;
+use crate::vector::{DefField, LevelPosition, VectorFit, VectorPair};
 
 /// An operator's confirmation and the observation it was checked on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,4 +115,76 @@ pub struct AbortRecord {
 pub struct RemeasureRecord {
     pub step: StepId,
     pub discarded: Vec<StepId>,
+}
+
+/// One position of the scalar calibration: the settled window of the three axes with every
+/// axis nulled, the reference F over the same interval, and the pair the fit uses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VectorPositionRecord {
+    /// Its number in the list of positions, from 1.
+    pub number: u32,
+    /// The position the operator was asked to set.
+    pub position: LevelPosition,
+    /// UT time of the middle of the window.
+    pub time: DateTime<Utc>,
+    /// The window's first and last sample: the reference F is averaged over the same.
+    pub interval: [DateTime<Utc>; 2],
+    /// DAC codes held during the window, instrument order.
+    pub dac: [i32; 3],
+    /// Reading windows (the variation), instrument order.
+    pub readings: [WindowStats; 3],
+    /// The reference magnetometer's F over the interval.
+    pub reference: WindowStats,
+    /// K1 in force: the measured vector is `V − K1·DAC` with it.
+    pub k1: PerAxis<f64>,
+    /// The fit's input: the measured vector, F at the sensor (the reference F minus ΔF) and
+    /// their standard uncertainties (window standard errors, the display resolution's
+    /// `res/√12` in quadrature on each axis).
+    pub pair: VectorPair,
+    /// Angle between the measured field direction and the one the named position gives at the
+    /// site's inclination (degrees); `None` when the inclination is not known.
+    #[serde(default)]
+    pub direction_error_deg: Option<f64>,
+}
+
+/// The fit of the recorded positions, or why there is none.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VectorFitRecord {
+    /// The positions fitted, in the order of the fit's residuals.
+    pub numbers: Vec<u32>,
+    /// The nine parameters with the site difference's uncertainty counted in the scale
+    /// factors' covariance.
+    pub fit: Option<VectorFit>,
+    /// Why the fit refused the positions, in words.
+    #[serde(default)]
+    pub refused: Option<String>,
+    /// The `.def` fields it would change (never written: [`crate::vector::NOT_WRITTEN`]).
+    #[serde(default)]
+    pub def_fields: Vec<DefField>,
+}
+
+/// The scalar calibration after part 2.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct VectorRecords {
+    /// Recorded positions, in the order they were recorded.
+    #[serde(default)]
+    pub positions: Vec<VectorPositionRecord>,
+    /// The operator left the remaining positions out.
+    #[serde(default)]
+    pub skipped: bool,
+    /// Made when the last position is recorded (or the rest is skipped).
+    #[serde(default)]
+    pub fit: Option<VectorFitRecord>,
+}
+
+impl VectorRecords {
+    /// Nothing recorded, nothing skipped.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty() && !self.skipped && self.fit.is_none()
+    }
+
+    /// The record of position `number`.
+    pub fn position(&self, number: u32) -> Option<&VectorPositionRecord> {
+        self.positions.iter().find(|p| p.number == number)
+    }
 }

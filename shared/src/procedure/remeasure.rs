@@ -3,7 +3,9 @@
 //! Dependencies: a part-1 position feeds its axis' reference record (K1), which feeds the K1
 //! write, which everything in part 2 uses (K2 is transferred from K1). A part-2 baseline feeds
 //! its round's measurements; a measurement feeds its round's write; a write feeds all later
-//! rounds. Part 3 follows everything. The other position of the same axis and the other axes
+//! rounds. The scalar calibration's positions are measured with the coefficients part 2
+//! leaves, so anything that reopens part 2 drops them; a position measured again drops the fit
+//! (made again when the set is complete). Part 3 follows everything. The other position of the same axis and the other axes
 //! are independent and stay. Coefficient writes stay in the log: the instrument keeps them.
 
 use super::record::RemeasureRecord;
@@ -67,6 +69,7 @@ impl Procedure {
                     return not_recorded;
                 };
                 self.discard_rounds_from(index, &mut discarded);
+                self.discard_vector(&mut discarded);
                 self.discard_comparison(&mut discarded);
             }
             StepId::K2Measure { axis, iteration } => {
@@ -87,6 +90,7 @@ impl Procedure {
                         discarded.push(StepId::WriteK2 { iteration });
                     }
                 }
+                self.discard_vector(&mut discarded);
                 self.discard_comparison(&mut discarded);
             }
             StepId::WriteK2 { iteration } => {
@@ -102,6 +106,23 @@ impl Procedure {
                 {
                     discarded.push(step);
                 }
+                self.discard_vector(&mut discarded);
+                self.discard_comparison(&mut discarded);
+            }
+            StepId::VectorPosition { number } => {
+                let Some(index) = self
+                    .vector
+                    .positions
+                    .iter()
+                    .position(|p| p.number == number)
+                else {
+                    return not_recorded;
+                };
+                // Measuring a position again reopens the part: its fit waits for the set.
+                self.vector.positions.remove(index);
+                self.vector.fit = None;
+                self.vector.skipped = false;
+                discarded.push(step);
                 self.discard_comparison(&mut discarded);
             }
             StepId::Comparison => {
@@ -144,6 +165,8 @@ impl Procedure {
             discarded.push(StepId::K2Orient);
         }
         self.discard_rounds_from(0, discarded);
+        // Measured with the coefficients part 2 leaves: measured again after it.
+        self.discard_vector(discarded);
     }
 
     /// Rounds at `index` (0-based) and after.

@@ -36,6 +36,9 @@ pub struct ProcedureResults {
     /// Coefficients in the instrument now.
     pub k1_in_force: PerAxis<f64>,
     pub k2_in_force: PerAxis<f64>,
+    /// The scalar calibration, when planned.
+    #[serde(default)]
+    pub vector: Option<super::VectorResults>,
     pub comparison: Option<ComparisonRecord>,
     pub aborted: Option<AbortRecord>,
 }
@@ -68,6 +71,7 @@ impl Procedure {
             k2,
             k1_in_force: self.k1_in_force(),
             k2_in_force: self.k2_in_force(),
+            vector: self.vector_results(),
             comparison: self.comparison.clone(),
             aborted: self.aborted.clone(),
         }

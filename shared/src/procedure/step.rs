@@ -6,6 +6,7 @@ use super::precondition::Precondition;
 use crate::Axis;
 use crate::math::k2::K2StepPlan;
 use crate::math::null::NullStep;
+use crate::vector::LevelPosition;
 
 /// Orientation of the axis under calibration with respect to the total field (part 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -64,6 +65,9 @@ pub enum Part {
     K1,
     /// Part 2: K2 per axis.
     K2,
+    /// The optional scalar calibration after part 2: offsets, scale factors and
+    /// non-orthogonality from many orientations (shown, never written).
+    Vector,
     /// Part 3: comparison with a reference vector magnetometer.
     Comparison,
     /// Nothing left to do (finished or aborted).
@@ -92,6 +96,9 @@ pub enum StepId {
     K2Measure { axis: Axis, iteration: u32 },
     /// Write the new K2 values of the axes not yet within tolerance.
     WriteK2 { iteration: u32 },
+    /// Scalar calibration: set the sensor in level position `number` (from 1), null every
+    /// axis, record a settled window and the reference F over it.
+    VectorPosition { number: u32 },
     /// Part 3: record the comparison day (or skip it).
     Comparison,
     /// The procedure is complete.
@@ -113,6 +120,7 @@ impl StepId {
             | StepId::K2Baseline { .. }
             | StepId::K2Measure { .. }
             | StepId::WriteK2 { .. } => Part::K2,
+            StepId::VectorPosition { .. } => Part::Vector,
             StepId::Comparison => Part::Comparison,
             StepId::Done | StepId::Aborted => Part::End,
         }
@@ -133,6 +141,9 @@ impl std::fmt::Display for StepId {
                 write!(f, "K2 measurement of {axis}, iteration {iteration}")
             }
             StepId::WriteK2 { iteration } => write!(f, "write K2, iteration {iteration}"),
+            StepId::VectorPosition { number } => {
+                write!(f, "scalar calibration, position {number}")
+            }
             StepId::Comparison => write!(f, "comparison"),
             StepId::Done => write!(f, "done"),
             StepId::Aborted => write!(f, "aborted"),
@@ -164,6 +175,8 @@ pub enum InputKind {
     K2Written,
     /// The comparison interval (or a skip).
     ComparisonRecord,
+    /// A nulled level position's windows and the reference F over them (or a skip).
+    VectorPosition,
 }
 
 /// A precondition of a step, as a UI lists it before any value is known.
@@ -189,4 +202,7 @@ pub struct Step {
     pub suggested_null: Option<NullStep>,
     /// K2 measurement steps: the DAC± codes to send and the readings expected.
     pub k2_plan: Option<K2StepPlan>,
+    /// Scalar-calibration steps: the position to set.
+    #[serde(default)]
+    pub vector_position: Option<LevelPosition>,
 }

@@ -2,6 +2,7 @@
 //! abort, part 3 and resuming from JSON.
 
 mod sim;
+mod vector;
 
 use sim::{Sim, Truth, as_f32, do_step, drive_until, seed_k1, seed_k2, time};
 

@@ -15,6 +15,7 @@ use crate::procedure::{
     Confirmation, Event, Observation, Outcome, PerAxis, Position, Procedure, ProcedureConfig,
     SiteDifference, StepId,
 };
+use crate::vector::VectorModel;
 
 pub const T0: i64 = 1_426_068_000; // 2015-03-11 10:00 UT
 
@@ -57,6 +58,9 @@ pub struct Truth {
     /// Part 2: a linear drift of the field along each sensor axis (nT/s, instrument order),
     /// on top of the reference field's variation.
     pub meridian_drift_nt_per_s: [f64; 3],
+    /// The scalar calibration's level positions: the triad's offsets and non-orthogonality
+    /// (scale 1: the scale factors come from K1), applied to the field in those positions.
+    pub sensor: VectorModel,
 }
 
 impl Truth {
@@ -81,7 +85,18 @@ impl Truth {
             reading_noise_nt: 0.01,
             reference_noise_nt: 0.05,
             meridian_drift_nt_per_s: [0.0; 3],
+            sensor: VectorModel {
+                scale: [1.0; 3],
+                offset_nt: [2.0, -1.5, 1.0],
+                non_orthogonality_arcmin: [1.2, -0.8, 0.5],
+            },
         }
+    }
+
+    /// The inclination of the field (degrees): the meridian direction's.
+    pub fn inclination_deg(&self) -> f64 {
+        let [x, y, z] = self.meridian_direction;
+        z.atan2(x.hypot(y)).to_degrees()
     }
 
     pub fn f_reference(&self, t: f64) -> f64 {
@@ -91,8 +106,14 @@ impl Truth {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Mounting {
-    Part1 { axis: Axis, position: Position },
+    Part1 {
+        axis: Axis,
+        position: Position,
+    },
     Meridian,
+    /// A level position of the scalar calibration: the field's direction in the orthogonal
+    /// frame of the triad.
+    Level([f64; 3]),
 }
 
 #[derive(Debug, Clone)]
@@ -172,6 +193,7 @@ impl Sim {
                 }
                 b
             }
+            Mounting::Level(direction) => self.truth.sensor.distort(direction.map(|d| d * f)),
         }
     }
 
@@ -353,6 +375,11 @@ pub fn do_step(p: &mut Procedure, sim: &mut Sim) -> Outcome {
         StepId::K2Orient => {
             sim.mounting = Mounting::Meridian;
             sim.auto_compensate();
+            sim.advance(sim.settling_s);
+            // As the server does: the confirmation is checked on a settled observation.
+            let observation = sim.observe();
+            p.apply(Event::Observation(observation))
+                .expect("observation");
             p.apply(Event::Confirm {
                 confirmation: Confirmation::SensorInMeridian,
                 time: time(sim.now),
@@ -416,6 +443,28 @@ pub fn do_step(p: &mut Procedure, sim: &mut Sim) -> Outcome {
                 k2: written,
             })
             .expect("K2 written")
+        }
+        StepId::VectorPosition { number } => {
+            let position = p.current_step().vector_position.expect("a position to set");
+            assert_eq!(position.number, number as usize);
+            sim.mounting = Mounting::Level(position.field_direction(sim.truth.inclination_deg()));
+            // Stop → start: the firmware compensates every axis with the stored K1; the server
+            // then settles, reads a second, nulls what is left and settles again.
+            sim.auto_compensate();
+            sim.advance(sim.settling_s + 1);
+            let start = sim.now;
+            let (time, readings) = sim.read_windows();
+            let interval = [readings[0].first, readings[0].last];
+            let reference = sim.reference(start, sim.now);
+            p.apply(Event::VectorPositionRecorded {
+                number,
+                time,
+                interval,
+                dac: sim.dac,
+                readings,
+                reference,
+            })
+            .expect("position recorded")
         }
         StepId::Comparison => p.apply(Event::SkipComparison).expect("skip"),
         StepId::Done | StepId::Aborted => panic!("nothing to do at {step}"),
