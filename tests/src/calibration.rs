@@ -1,6 +1,11 @@
 //! An operator running a whole calibration through the HTTP API only: the session's actions
 //! (`/api/calibrations/{id}/actions`) and, as their hands on the sensor mount, the simulator's
 //! control API (`/api/simulator/orientation`). What a script at an observatory would do.
+//!
+//! The scalar calibration's level positions are set as exact rotations (`{"matrix": …}`, body
+//! → NED): the hands know the magnetic-meridian mark, so the test takes the site's declination
+//! from the simulator's truth to turn the position's magnetic frame into the simulator's
+//! geographic one. The session itself never sees the truth.
 
 use std::time::{Duration, Instant};
 
@@ -17,6 +22,22 @@ pub struct Operator<'a> {
     pub id: i64,
     /// Actions sent, in order (for the closing figures and for failures).
     pub log: Vec<String>,
+    /// The site's declination (degrees), read from the simulator's truth when first needed.
+    declination_deg: Option<f64>,
+}
+
+/// The newest `n` entries of a session's history, newest first: note or event, in a line each.
+pub fn latest_entries(view: &Value, n: usize) -> Vec<String> {
+    view["events"]
+        .as_array()
+        .map(|e| {
+            e.iter()
+                .rev()
+                .take(n)
+                .map(|e| format!("{} {} {}", e["time"], e["note"], e["event"]["event"]))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// The step's serde tag, e.g. `"null"`.
@@ -45,6 +66,7 @@ impl<'a> Operator<'a> {
                 api,
                 id,
                 log: Vec::new(),
+                declination_deg: None,
             },
             view,
         )
@@ -56,6 +78,7 @@ impl<'a> Operator<'a> {
             api,
             id,
             log: Vec::new(),
+            declination_deg: None,
         }
     }
 
@@ -107,8 +130,9 @@ impl<'a> Operator<'a> {
         let view = self.idle().await;
         assert!(
             view["last_error"].is_null(),
-            "{action} failed: {}",
-            view["last_error"]
+            "{action} failed: {}; latest entries {:#?}",
+            view["last_error"],
+            latest_entries(&view, 12)
         );
         view
     }
@@ -166,19 +190,40 @@ impl<'a> Operator<'a> {
             }
         }
         let view = self.view().await;
-        let notes: Vec<String> = view["events"]
-            .as_array()
-            .map(|e| {
-                e.iter()
-                    .rev()
-                    .take(12)
-                    .map(|e| format!("{} {}", e["note"], e["event"]["event"]))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let notes = latest_entries(&view, 12);
         panic!(
             "the axis did not null within ±1 nT in 30 tries; last error {}, checks {}, latest entries {notes:#?}",
             view["last_error"], view["checks"]
+        );
+    }
+
+    /// Sets the sensor exactly in the level position the step names.
+    pub async fn set_level_position(&mut self, view: &Value) {
+        let position: taratura_shared::vector::LevelPosition =
+            serde_json::from_value(view["step"]["vector_position"].clone())
+                .unwrap_or_else(|e| panic!("a level position in {}: {e}", view["step"]));
+        let declination = match self.declination_deg {
+            Some(d) => d,
+            None => {
+                let (code, truth) = self.api.get("/api/simulator/truth").await;
+                assert_eq!(code, 200, "simulator truth: {truth}");
+                let d = truth["site"]["declination_deg"]
+                    .as_f64()
+                    .expect("the site's declination");
+                self.declination_deg = Some(d);
+                d
+            }
+        };
+        let matrix = position.body_to_ned(declination);
+        let (code, answer) = self
+            .api
+            .post("/api/simulator/orientation", json!({ "matrix": matrix }))
+            .await;
+        assert_eq!(
+            code,
+            200,
+            "set the sensor {}: {answer}",
+            position.description()
         );
     }
 
@@ -219,6 +264,10 @@ impl<'a> Operator<'a> {
             }
             "k2_orient" => {
                 self.mount_and_confirm("meridian").await;
+            }
+            "vector_position" => {
+                self.set_level_position(view).await;
+                self.must(json!({"action": "record"})).await;
             }
             "comparison" => {
                 self.must(json!({"action": "skip"})).await;

@@ -148,7 +148,8 @@ pub async fn act(
             | StepId::Null { .. }
             | StepId::ReferenceField { .. }
             | StepId::K2Baseline { .. }
-            | StepId::K2Measure { .. },
+            | StepId::K2Measure { .. }
+            | StepId::VectorPosition { .. },
         ) => {
             precheck(session, &record.procedure, step)?;
             spawn(session, user, Long::Record).await?;
@@ -218,6 +219,14 @@ pub async fn act(
             after_change(session, user).await;
             Ok(Accepted::Done)
         }
+        (CalibrationAction::Skip {}, StepId::VectorPosition { .. }) => {
+            session
+                .apply(user, time, Event::SkipVector, None, |_| {})
+                .await
+                .map_err(refusal)?;
+            after_change(session, user).await;
+            Ok(Accepted::Done)
+        }
         (CalibrationAction::Skip {}, StepId::Comparison) => {
             session
                 .apply(user, time, Event::SkipComparison, None, |_| {})
@@ -250,6 +259,7 @@ fn takes(step: StepId) -> &'static str {
         StepId::Null { .. } => "null and record",
         StepId::K2Baseline { .. } | StepId::K2Measure { .. } => "record",
         StepId::WriteK1 | StepId::WriteK2 { .. } => "write",
+        StepId::VectorPosition { .. } => "record or skip",
         StepId::Comparison => "compare or skip",
         StepId::Done | StepId::Aborted => "nothing more",
     }

@@ -209,6 +209,9 @@ pub async fn record(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
         StepId::ReferenceField { axis } => reference_field(session, user, axis, &tolerances).await,
         StepId::K2Baseline { .. } => k2_baseline(session, user, &tolerances).await,
         StepId::K2Measure { axis, .. } => k2_measure(session, user, axis, &tolerances).await,
+        StepId::VectorPosition { number } => {
+            vector_position(session, user, number, &tolerances).await
+        }
         step => Err(ApiError::Conflict(format!(
             "the step '{step}' records nothing"
         ))),
@@ -608,6 +611,151 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
             None,
             |record| record.expected_dac = Some(dac),
         )
+        .await
+        .map_err(refusal)?;
+    Ok(())
+}
+
+/// Null steps of a scalar-calibration position before giving up (one usually does: the
+/// firmware's compensation leaves each axis within 4 nT, or untouched under 2000 nT).
+const VECTOR_NULL_TRIES: usize = 3;
+
+/// A scalar-calibration position (docs/vector-calibration.md): the sensor was just set, so
+/// acquisition is restarted and the firmware compensates every axis; each axis still off is
+/// given its one-step null (`DAC ← DAC − round(R/K1)`, within half a code ≈ 1.1 nT) from a
+/// settled second; then a settled window and the reference F over the same interval.
+async fn vector_position(
+    session: &Arc<ActiveSession>,
+    user: &str,
+    number: u32,
+    t: &Tolerances,
+) -> Result<(), ApiError> {
+    let record = session.record().await;
+    let k1 = record.procedure.k1_in_force();
+    let null_s = t.settling_s + 1.0;
+    let mut progress = Progress::new(null_s + t.settling_s + t.reading_window_s + 1.0);
+    progress
+        .report(
+            session,
+            &format!("position {number}: restarting acquisition (auto-compensation)"),
+            0.0,
+            0.0,
+        )
+        .await;
+    let why = json!({
+        "why": format!("scalar calibration position {number}: the firmware compensates on start")
+    });
+    execute(session, user, DriverCommand::Stop, why.clone()).await?;
+    execute(session, user, DriverCommand::Start, why).await?;
+    // Subscribed only now: frames from before the stop (the sensor turned, the old codes)
+    // must not date the compensation, or the settling would seem long over.
+    let mut tap = instrument(session)?;
+    let first: Second = tap.next().await.map_err(stream_error)?;
+    session.mark_change(first.time).await;
+    let phase = format!("position {number}: null");
+    let mut nulled = false;
+    for _ in 0..VECTOR_NULL_TRIES {
+        let window = read_window(session, &mut tap, &progress, &phase, t.settling_s, 1.0).await?;
+        let mut target = [None; 3];
+        for axis in Axis::ALL {
+            let i = axis.index();
+            let reading = window.mean(i);
+            if reading.abs() >= t.measuring_range_nt - 10.0 {
+                return Err(ApiError::Conflict(format!(
+                    "scalar calibration position {number}: {axis} reads {reading:.1} nT, at the \
+                     edge of the measuring range, after the firmware's compensation: is the \
+                     sensor still moving? Record again once it is still"
+                )));
+            }
+            let step = one_step_null(
+                i32::from(window.dac[i]),
+                reading,
+                *k1.get(axis),
+                t.measuring_range_nt,
+            )
+            .map_err(|e| {
+                ApiError::Conflict(format!(
+                    "scalar calibration position {number}: {axis} reads {reading:.1} nT after \
+                     the firmware's compensation and cannot be nulled ({e}); is the sensor \
+                     still moving? Record again"
+                ))
+            })?;
+            if step.dac != i32::from(window.dac[i]) {
+                target[i] = i16::try_from(step.dac).ok();
+            }
+        }
+        if target.iter().all(Option::is_none) {
+            nulled = true;
+            break;
+        }
+        let before = window.dac;
+        let applied = set_dacs(
+            session,
+            &mut tap,
+            user,
+            target,
+            &format!("scalar calibration position {number}: every axis nulled"),
+        )
+        .await?;
+        session
+            .note(
+                user,
+                applied.time,
+                format!(
+                    "scalar calibration position {number}: nulled, DAC codes {} → {}",
+                    dac_words(before),
+                    dac_words(applied.dac)
+                ),
+                |_| {},
+            )
+            .await?;
+    }
+    if !nulled {
+        // Three steps and still moving: the window's own check says by how much.
+        tracing::info!(
+            session = session.id,
+            number,
+            "the null kept changing; recording as it is"
+        );
+    }
+    progress.finish_phase(null_s);
+    let window = read_window(
+        session,
+        &mut tap,
+        &progress,
+        &format!("position {number}: reading window"),
+        t.settling_s,
+        t.reading_window_s,
+    )
+    .await?;
+    progress.finish_phase(t.settling_s + t.reading_window_s);
+    let (Some((first, _)), Some((last, _))) = (window.samples.first(), window.samples.last())
+    else {
+        return Err(ApiError::Conflict("an empty reading window".into()));
+    };
+    let interval = [*first, *last];
+    reference_until(
+        session,
+        &progress,
+        &format!("position {number}: waiting for the reference F"),
+        interval[1],
+    )
+    .await?;
+    let reference: Vec<Sample> = session.state.reference.samples(interval[0], interval[1]);
+    let time = window.time();
+    let dac = window.dac;
+    let event = Event::VectorPositionRecorded {
+        number,
+        time,
+        interval,
+        dac: dac.map(i32::from),
+        readings: window.stats()?,
+        reference,
+    };
+    session
+        .apply(user, time, event, None, |record| {
+            record.expected_dac = Some(dac)
+        })
         .await
         .map_err(refusal)?;
     Ok(())

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use chrono::Utc;
 use taratura_shared::api::{CalibrationStatus, InstrumentIdentity, StartCalibration};
-use taratura_shared::procedure::{PerAxis, Procedure, ProcedureConfig};
+use taratura_shared::procedure::{PerAxis, Procedure, ProcedureConfig, VectorConfig};
 use taratura_shared::settings::Tolerances;
 
 use super::actions;
@@ -106,6 +106,12 @@ pub async fn start(
     }
     if let Some(comparison) = request.comparison {
         config.comparison = comparison;
+    }
+    if let Some(vector) = request.vector_calibration {
+        config.vector = Some(VectorConfig {
+            orientations: vector.orientations,
+            coefficients: Some(coefficients),
+        });
     }
     let procedure = Procedure::new(config)
         .map_err(|e| ApiError::BadRequest(format!("invalid session: {e}")))?;
