@@ -1,7 +1,9 @@
 //! The calibration certificate: one printable page (A4, "Save as PDF" from the browser) with
 //! the seed report's tables — K1 inputs and results per axis, the K2 iterations, the
-//! coefficients before and after with their differences, the uncertainties, part 3 when it
-//! was done — and who, where, when (UT) and with which reference.
+//! coefficients before and after with their differences, the uncertainties, the scalar
+//! calibration when it was planned (its nine parameters and the `.def` fields it would change,
+//! marked not written), part 3 when it was done — and who, where, when (UT) and with which
+//! reference.
 
 use chrono::{DateTime, Utc};
 use maud::{DOCTYPE, Markup, PreEscaped, html};
@@ -9,7 +11,9 @@ use taratura_shared::Axis;
 use taratura_shared::api::{CalibrationStatus, Observatory};
 use taratura_shared::coefficients::{CoefficientKey, Coefficients, format_vendor_number};
 use taratura_shared::procedure::PerAxis;
+use taratura_shared::procedure::VectorResults;
 use taratura_shared::procedure::record::{ComparisonRecord, K1AxisRecord, K2Round};
+use taratura_shared::vector::{NOT_WRITTEN, NoiseBasis, VectorFit};
 
 use crate::storage::CalibrationRecord;
 
@@ -61,6 +65,7 @@ pub fn render(
                 (part1(procedure.k1_records()))
                 (part2(procedure.k2_rounds()))
                 (coefficient_table(&record.coefficients_before, &record.coefficients_now))
+                @if let Some(vector) = procedure.results().vector { (scalar_calibration(&vector)) }
                 @if let Some(comparison) = procedure.results().comparison { (part3(&comparison)) }
                 @if let Some(aborted) = procedure.results().aborted {
                     section { h2 { "Aborted" } p { (ut(aborted.time)) ": " (aborted.reason) } }
@@ -251,6 +256,117 @@ fn change(old: f64, new: f64) -> String {
         format!("{:+.1} ppm", (new - old) / old.abs() * 1e6)
     } else {
         format!("{:+e}", new - old)
+    }
+}
+
+/// The nine parameters in the fit's order: name, value, standard error, unit, decimals.
+fn parameter_rows(fit: &VectorFit) -> Vec<(String, f64, f64, &'static str, usize)> {
+    let mut rows = Vec::with_capacity(9);
+    for (a, axis) in ["x", "y", "z"].into_iter().enumerate() {
+        // Scale factors as their departure from 1, in ppm.
+        rows.push((
+            format!("s_{axis} − 1"),
+            (fit.scale[a] - 1.0) * 1e6,
+            fit.scale_std_error[a] * 1e6,
+            "ppm",
+            2,
+        ));
+    }
+    for (a, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
+        rows.push((
+            format!("offset {axis}"),
+            fit.offset_nt[a],
+            fit.offset_std_error_nt[a],
+            "nT",
+            4,
+        ));
+    }
+    for (a, angle) in ["xy", "xz", "yz"].into_iter().enumerate() {
+        rows.push((
+            format!("angle {angle}"),
+            fit.non_orthogonality_arcmin[a],
+            fit.non_orthogonality_std_error_arcmin[a],
+            "′",
+            5,
+        ));
+    }
+    rows
+}
+
+fn scalar_calibration(vector: &VectorResults) -> Markup {
+    let fit = vector.fit.as_ref();
+    html! {
+        section.vector {
+            h2 { "Scalar calibration — offsets, scale factors, non-orthogonality" }
+            p.not-written { strong { (NOT_WRITTEN) } }
+            p { (vector.positions.len()) " of " (vector.orientations) " level positions recorded"
+                @if vector.skipped { " (the rest skipped)" }
+                @if let Some(i) = vector.inclination_deg { (format!("; inclination from part 2 {i:.2}°")) }
+                ". Model B_corrected = T⁻¹·S⁻¹·(B_measured − O), B_measured = V − K1·DAC; X the \
+                reference axis, Y in the XY plane (docs/vector-calibration.md)." }
+            @match fit.and_then(|f| f.fit.as_ref()) {
+                Some(f) => {
+                    @let k = f.coverage_factor_95;
+                    table.numbers.vector-summary {
+                        thead { tr { th { "n" } th { "RMS |B| − F before (nT)" } th { "RMS after (nT)" }
+                            th { "Condition number" } th { "Noise" } th { "χ²/ν" } th { "k (95 %)" } } }
+                        tbody { tr {
+                            td { (f.n) }
+                            td { (format!("{:.3}", f.uncorrected_rms_nt)) }
+                            td.result { (format!("{:.4}", f.rms_residual_nt)) }
+                            td { (format!("{:.2}", f.condition_number)) }
+                            td { @match f.noise { NoiseBasis::Stated => "stated", NoiseBasis::APosteriori => "a posteriori" } }
+                            td { @match f.chi2_per_dof { Some(c) => (format!("{c:.2}")), None => "—" } }
+                            td { (format!("{k:.2}")) }
+                        } }
+                    }
+                    table.numbers.vector-parameters {
+                        thead { tr { th { "Parameter" } th { "Value" } th { "u (k = 1)" }
+                            th { (format!("95 % interval (± {k:.2}·u)")) } th { "Unit" } } }
+                        tbody {
+                            @for (name, value, u, unit, digits) in parameter_rows(f) {
+                                tr data-parameter=(name) {
+                                    th { (name) }
+                                    td.result { (format!("{value:+.digits$}")) }
+                                    td { (format!("{u:.digits$}")) }
+                                    td { (format!("{:+.digits$} … {:+.digits$}", value - k * u, value + k * u)) }
+                                    td { (unit) }
+                                }
+                            }
+                        }
+                    }
+                    p.explain { "The scale factors include the site difference's uncertainty (±"
+                        (format!("{:.2}", f.common_f_uncertainty_nt)) " nT, common to every F). s = K1stored/K1true: \
+                        part 1's K1 stays the one written." }
+                    @if let Some(record) = fit {
+                        h3 { ".def fields it would change — not written" }
+                        table.numbers.vector-def {
+                            thead { tr { th { "Field" } th { "Now" } th { "Would be" } th { "Change" }
+                                th { "u" } th { "Unit" } th { "Meaning" } } }
+                            tbody {
+                                @for field in &record.def_fields {
+                                    tr data-key=(field.key.def_name()) {
+                                        th { (field.key.def_name()) }
+                                        td { @match field.current { Some(v) => (format!("{v:.6e}")), None => "—" } }
+                                        td { @match field.proposed { Some(v) => (format!("{v:.6e}")), None => "—" } }
+                                        td { (format!("{:+.3e}", field.change)) }
+                                        td { (format!("{:.1e}", field.std_uncertainty)) }
+                                        td { (field.unit) }
+                                        td.verdict { @if field.meaning_confirmed { "known" } @else { "to be confirmed" } }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                None => {
+                    @match fit.and_then(|f| f.refused.as_ref()) {
+                        Some(why) => p { "No fit: " (why) },
+                        None => p { "No fit yet: it is made when the last position is recorded." },
+                    }
+                }
+            }
+        }
     }
 }
 
