@@ -514,7 +514,6 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
     let record = session.record().await;
     let t = record.procedure.config().tolerances.clone();
     let k1 = record.procedure.k1_in_force();
-    let mut tap = instrument(session)?;
     let progress = Progress::new(2.0 * (t.settling_s + 1.0));
     progress
         .report(
@@ -527,6 +526,9 @@ pub async fn orient(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiE
     let why = json!({"why": "part 2: the firmware auto-compensates on start"});
     execute(session, user, DriverCommand::Stop, why.clone()).await?;
     execute(session, user, DriverCommand::Start, why).await?;
+    // Subscribed after the start: a frame still queued from before the stop would date the
+    // compensation too early (with a fast simulator, by more than the settling time).
+    let mut tap = instrument(session)?;
     let first: Second = tap.next().await.map_err(stream_error)?;
     session.mark_change(first.time).await;
     let mut window = read_window(
