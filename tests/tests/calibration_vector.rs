@@ -264,3 +264,115 @@ async fn a_calibration_with_24_level_positions_recovers_the_offsets_and_angles()
     );
     assert!(html.contains("95 % interval (± 1.96·u)"), "{html}");
 }
+
+/// A position set wrong is refused by its direction check and recorded once set right; `kill
+/// -9` in the middle of a position's window, then a restart: the session comes back at that
+/// position with the others kept, measures it again from its beginning, and completes.
+#[tokio::test]
+async fn a_wrong_position_is_refused_and_a_crash_mid_position_resumes_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let truth_path = truth_file(dir.path(), DELTA_F, 3.0, 40.0);
+    let mut server = TaraturaServer::simulated(RATE, &["--sim-truth", &truth_path]).await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let body = json!({
+        "site_difference": {"delta_f_nt": DELTA_F, "u_nt": 0.1},
+        "comparison": false,
+        "vector_calibration": {"orientations": 12},
+    });
+    let (mut op, _) = Operator::start(&admin, body).await;
+    let id = op.id;
+    let at_two = op
+        .run_until(|view| step_tag(view) == "vector_position" && view["step"]["id"]["number"] == 2)
+        .await;
+    // The hands set position 1 ("Z down, X towards magnetic north") again instead of 2.
+    let mut wrong = at_two.clone();
+    let first = taratura_shared::vector::level_positions(2)[0].clone();
+    wrong["step"]["vector_position"] = serde_json::to_value(&first).expect("a position");
+    op.set_level_position(&wrong).await;
+    let (code, _) = op.send(json!({"action": "record"})).await;
+    assert_eq!(code, 202);
+    let refused = op.idle().await;
+    let error = refused["last_error"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        error.contains("field direction within 10°"),
+        "a wrong position is refused by its direction: {error}"
+    );
+    assert_eq!(refused["step"]["id"]["number"], 2, "still at position 2");
+    op.set_level_position(&at_two).await;
+    op.must(json!({"action": "record"})).await;
+
+    // Kill the server in the middle of position 4's window.
+    let at_four = op.run_until(|view| view["step"]["id"]["number"] == 4).await;
+    op.set_level_position(&at_four).await;
+    let (code, answer) = op.send(json!({"action": "record"})).await;
+    assert_eq!(code, 202, "{answer}");
+    let during = loop {
+        let view = op.view().await;
+        if view["busy"]["phase"]
+            .as_str()
+            .is_some_and(|p| p.contains("reading window: averaging"))
+        {
+            break view;
+        }
+        assert!(
+            !view["busy"].is_null(),
+            "position 4 finished before the kill"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let before = events(&during).len();
+    drop(op);
+    server.kill9().await;
+
+    let server = server.restart().await;
+    let admin = server.admin().await;
+    ready(&admin).await;
+    let mut op = Operator::resume(&admin, id);
+    let view = op.view().await;
+    assert_eq!(view["step"]["id"]["number"], 4, "resumed at position 4");
+    assert_eq!(
+        view["results"]["vector"]["positions"]
+            .as_array()
+            .map(Vec::len),
+        Some(3),
+        "positions 1–3 kept"
+    );
+    assert!(events(&view).len() >= before);
+    let resumed = op.idle().await;
+    let notes: Vec<String> = events(&resumed)
+        .iter()
+        .filter_map(|e| e["note"].as_str().map(str::to_string))
+        .collect();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("the record that was running when the server stopped")),
+        "{notes:#?}"
+    );
+    assert!(resumed["last_error"].is_null(), "{}", resumed["last_error"]);
+    assert_eq!(
+        resumed["step"]["id"]["number"], 5,
+        "position 4 measured again"
+    );
+    let (code, _) = admin.post("/api/control/take", json!({})).await;
+    assert_eq!(code, 200);
+    let done = op.run_to_end().await;
+    assert_eq!(done["status"], "done", "{done}");
+    let fit = &done["results"]["vector"]["fit"]["fit"];
+    assert_eq!(fit["n"], 12);
+    let recorded: Vec<u64> = events(&done)
+        .iter()
+        .filter(|e| e["event"]["event"] == "vector_position_recorded")
+        .filter_map(|e| e["event"]["number"].as_u64())
+        .collect();
+    assert_eq!(recorded, (1..=12).collect::<Vec<_>>(), "each position once");
+    eprintln!(
+        "12 positions after a crash: RMS {:.4} nT, condition {:.2}",
+        number(&fit["rms_residual_nt"]),
+        number(&fit["condition_number"])
+    );
+}
