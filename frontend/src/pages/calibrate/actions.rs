@@ -57,6 +57,18 @@ fn step_buttons(step: &StepId) -> Vec<(&'static str, &'static str, Option<Calibr
         StepId::WriteK1 | StepId::WriteK2 { .. } => {
             vec![("write", "calibrate.action.write", None)]
         }
+        StepId::VectorPosition { .. } => vec![
+            (
+                "record",
+                "calibrate.action.record_position",
+                Some(CalibrationAction::Record {}),
+            ),
+            (
+                "skip",
+                "calibrate.action.skip_vector",
+                Some(CalibrationAction::Skip {}),
+            ),
+        ],
         StepId::Comparison => vec![(
             "skip",
             "calibrate.action.skip",

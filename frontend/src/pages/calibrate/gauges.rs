@@ -61,6 +61,12 @@ pub fn check_name(p: &Precondition) -> String {
             ],
         ),
         Precondition::ObservationFresh => t("calibrate.check.observation_fresh"),
+        Precondition::VectorNull { axis } => tf(
+            "calibrate.check.vector_null",
+            &[("axis", axis.name().into())],
+        ),
+        Precondition::VectorDirection => t("calibrate.check.vector_direction"),
+        Precondition::VectorReferenceSamples => t("calibrate.check.vector_reference"),
     }
 }
 

@@ -19,6 +19,7 @@ pub(crate) mod results {
     pub(crate) use super::history::SessionHistory;
     pub(crate) use super::k1_results::K1Results;
     pub(crate) use super::k2_results::K2Results;
+    pub(crate) use super::vector_results::VectorResults;
 }
 mod live_checks;
 mod records;
@@ -27,6 +28,7 @@ mod simulator_panel;
 mod start_form;
 mod step_screen;
 mod steps;
+mod vector_results;
 mod write_diff;
 
 use leptos::prelude::*;
@@ -41,6 +43,7 @@ use simulator_panel::SimulatorPanel;
 use start_form::StartForm;
 use step_screen::StepScreen;
 use steps::tag;
+use vector_results::VectorResults;
 
 /// The guided calibration procedure. No props.
 #[component]
@@ -133,6 +136,7 @@ fn Wizard() -> impl IntoView {
             {move || session.step.get().map(|id| view! { <StepScreen id=id /> })}
             <K1Results view=session.view />
             <K2Results view=session.view />
+            <VectorResults view=session.view />
             <SessionHistory view=session.view />
         </div>
     }

@@ -1,15 +1,22 @@
 //! The simulator's controls, for training: the operator's hands on the simulated sensor mount
 //! (presets, the brass screws' fine tilts), a magnetic storm and link faults. Shown only when
 //! the server runs the simulator (`GET /api/simulator/state` answers) and only to operators.
-//! The wizard never moves the sensor itself, and nothing here shows the simulator's truth.
+//! The wizard never moves the sensor itself, and nothing here shows the simulator's truth. A
+//! scalar-calibration position is set as the hands would set it on a level plate with a
+//! meridian mark: the position's magnetic frame turned by the site's declination, which the
+//! panel (the hands, not the session) reads from the simulator.
 
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 use serde_json::{Value, json};
 use taratura_shared::Axis;
 
+use taratura_shared::procedure::StepId;
+
+use super::session::Session;
+use super::steps::level_position_words;
 use crate::api::{get_json, post_json};
-use crate::i18n::t;
+use crate::i18n::{t, tf};
 use crate::me::Me;
 
 /// The presets of `POST /api/simulator/orientation`, with their label keys.
@@ -40,6 +47,7 @@ const FAULTS: [(&str, &str, u32); 6] = [
 #[component]
 pub fn SimulatorPanel() -> impl IntoView {
     let me = Me::use_context();
+    let session = Session::use_context();
     let available = RwSignal::new(false);
     spawn_local(async move {
         if get_json::<Value>("/api/simulator/state").await.is_ok() {
@@ -63,6 +71,39 @@ pub fn SimulatorPanel() -> impl IntoView {
         });
     };
 
+    // The position the wizard names now, if it is a scalar-calibration step.
+    let level = Memo::new(move |_| {
+        session.view.with(|v| {
+            v.as_ref().and_then(|v| match v.step.id {
+                StepId::VectorPosition { .. } => v.step.vector_position.clone(),
+                _ => None,
+            })
+        })
+    });
+    let set_level = move |_| {
+        let Some(position) = level.get_untracked() else {
+            return;
+        };
+        message.set(None);
+        let words = level_position_words(&position);
+        spawn_local(async move {
+            let result = async {
+                let truth = get_json::<Value>("/api/simulator/truth").await?;
+                let declination = truth["site"]["declination_deg"]
+                    .as_f64()
+                    .ok_or_else(|| "the simulator gives no declination".to_string())?;
+                let matrix = position.body_to_ned(declination);
+                post_json::<_, Value>("/api/simulator/orientation", &json!({ "matrix": matrix }))
+                    .await
+            }
+            .await;
+            message.set(Some(match result {
+                Ok(_) => (true, tf("calibrate.sim.done", &[("what", words)])),
+                Err(e) => (false, e),
+            }));
+        });
+    };
+
     view! {
         <Show when=move || available.get() && me.is_operator()>
             <aside class="panel simulator" id="simulator-panel" aria-labelledby="simulator-title">
@@ -77,6 +118,17 @@ pub fn SimulatorPanel() -> impl IntoView {
                         </button>
                     }).collect_view()}
                 </div>
+                <Show when=move || level.with(Option::is_some)>
+                    <h3>{move || t("calibrate.sim.level")}</h3>
+                    <div class="button-row">
+                        <button class="secondary" data-sim="vector-position" on:click=set_level>
+                            {move || level.with(|p| p.as_ref().map(|p| tf("calibrate.sim.level_set", &[
+                                ("number", p.number.to_string()),
+                                ("position", level_position_words(p)),
+                            ])).unwrap_or_default())}
+                        </button>
+                    </div>
+                </Show>
                 <h3>{move || t("calibrate.sim.tilts")}</h3>
                 <table class="tilts">
                     <tbody>

@@ -4,7 +4,7 @@
 
 use leptos::prelude::*;
 use leptos::task::spawn_local;
-use taratura_shared::api::{CalibrationView, StartCalibration};
+use taratura_shared::api::{CalibrationView, StartCalibration, VectorCalibrationRequest};
 use taratura_shared::procedure::SiteDifference;
 
 use super::session::Session;
@@ -32,6 +32,8 @@ pub fn StartForm() -> impl IntoView {
     let comparison = RwSignal::new(true);
     let storm_check = RwSignal::new(true);
     let restore_dac = RwSignal::new(true);
+    let vector = RwSignal::new(false);
+    let orientations = RwSignal::new("24".to_string());
     let error = RwSignal::new(None::<String>);
     let sending = RwSignal::new(false);
 
@@ -59,6 +61,9 @@ pub fn StartForm() -> impl IntoView {
             comparison: Some(comparison.get_untracked()),
             check_field_before_start: Some(storm_check.get_untracked()),
             restore_dac: Some(restore_dac.get_untracked()),
+            vector_calibration: vector.get_untracked().then(|| VectorCalibrationRequest {
+                orientations: orientations.get_untracked().parse().unwrap_or(24),
+            }),
             ..StartCalibration::default()
         };
         sending.set(true);
@@ -104,6 +109,23 @@ pub fn StartForm() -> impl IntoView {
                         <input id="start-storm-check" type="checkbox" bind:checked=storm_check />
                         <span>{move || t("calibrate.start.storm_check")}</span>
                     </label>
+                    <fieldset class="vector-option">
+                        <label class="check">
+                            <input id="start-vector" type="checkbox" bind:checked=vector />
+                            <span>{move || t("calibrate.start.vector")}</span>
+                        </label>
+                        <label class="field inline">
+                            <span>{move || t("calibrate.start.vector_orientations")}</span>
+                            <select id="start-vector-orientations" disabled=move || !vector.get()
+                                on:change=move |ev| orientations.set(event_target_value(&ev))
+                                prop:value=move || orientations.get()>
+                                {["12", "24", "48"].into_iter().map(|n| view! {
+                                    <option value=n>{move || crate::i18n::tf("calibrate.start.vector_count", &[("count", n.into())])}</option>
+                                }).collect_view()}
+                            </select>
+                        </label>
+                        <p class="muted hint">{move || t("calibrate.start.vector_hint")}</p>
+                    </fieldset>
                     <label class="check">
                         <input id="start-restore-dac" type="checkbox" bind:checked=restore_dac />
                         <span>{move || t("calibrate.start.restore_dac")}</span>

@@ -9,7 +9,8 @@ use super::busy::BusyPanel;
 use super::comparison_form::ComparisonForm;
 use super::gauges::LiveGauges;
 use super::session::Session;
-use super::steps::{instruction, part_name, tag, title};
+use super::steps::{instruction, level_position_words, part_name, tag, title};
+use super::vector_results::VectorPlan;
 use super::write_diff::WriteDiff;
 use crate::i18n::{t, tf};
 use crate::me::Me;
@@ -30,6 +31,8 @@ pub fn StepScreen(
         StepId::ReferenceField { axis } | StepId::K2Measure { axis, .. } => {
             (Some(axis.name().to_lowercase()), None)
         }
+        // The position's number, for tests and styles.
+        StepId::VectorPosition { number } => (None, Some(number.to_string())),
         _ => (None, None),
     };
     let step = Memo::new(move |_| session.view.with(|v| v.as_ref().map(|v| v.step.clone())));
@@ -39,10 +42,16 @@ pub fn StepScreen(
                 .and_then(|v| v.results.aborted.as_ref().map(|a| a.reason.clone()))
         })
     });
+    let total = Memo::new(move |_| {
+        session.view.with(|v| {
+            v.as_ref()
+                .and_then(|v| v.results.vector.as_ref().map(|r| r.orientations))
+        })
+    });
     let plain = move || {
         step.with(|s| {
             s.as_ref()
-                .map(|s| instruction(s, abort_reason.get().as_deref()))
+                .map(|s| instruction(s, abort_reason.get().as_deref(), total.get()))
                 .unwrap_or_default()
         })
     };
@@ -70,6 +79,9 @@ pub fn StepScreen(
                     ],
                 ));
             }
+            if let Some(position) = &s.vector_position {
+                return Some(level_position_words(position));
+            }
             s.k2_plan.map(|p| {
                 tf(
                     "calibrate.k2.plan",
@@ -87,6 +99,7 @@ pub fn StepScreen(
     let is_write = matches!(id, StepId::WriteK1 | StepId::WriteK2 { .. });
     let is_end = matches!(id, StepId::Done | StepId::Aborted);
     let is_comparison = matches!(id, StepId::Comparison);
+    let is_vector = matches!(id, StepId::VectorPosition { .. });
     let close = move |_| {
         if let Some(id) = session.view.with_untracked(|v| v.as_ref().map(|v| v.id)) {
             session.dismissed.set(Some(id));
@@ -103,6 +116,7 @@ pub fn StepScreen(
                 <summary>{move || t("calibrate.server_instruction")}</summary>
                 <p lang="en">{server_text}</p>
             </details>
+            {is_vector.then(|| view! { <VectorPlan /> })}
             <LiveGauges />
             {is_write.then(|| view! {
                 <div class="write-preview">

@@ -2,7 +2,9 @@
 //! plain words with the axis, the position and the limits of this session filled in. The
 //! server's own English instruction is shown beside it as a detail.
 
+use taratura_shared::Axis;
 use taratura_shared::procedure::{Part, Position, Precondition, Step, StepId};
+use taratura_shared::vector::{LevelPosition, SignedAxis};
 
 use crate::i18n::{t, tf};
 
@@ -18,6 +20,7 @@ pub fn tag(id: &StepId) -> &'static str {
         StepId::K2Baseline { .. } => "k2_baseline",
         StepId::K2Measure { .. } => "k2_measure",
         StepId::WriteK2 { .. } => "write_k2",
+        StepId::VectorPosition { .. } => "vector_position",
         StepId::Comparison => "comparison",
         StepId::Done => "done",
         StepId::Aborted => "aborted",
@@ -38,6 +41,7 @@ pub fn part_name(part: Part) -> String {
         Part::Preparation => "calibrate.part.preparation",
         Part::K1 => "calibrate.part.k1",
         Part::K2 => "calibrate.part.k2",
+        Part::Vector => "calibrate.part.vector",
         Part::Comparison => "calibrate.part.comparison",
         Part::End => "calibrate.part.end",
     })
@@ -62,9 +66,47 @@ fn args(id: &StepId) -> Vec<(&'static str, String)> {
         StepId::K2Baseline { iteration } | StepId::WriteK2 { iteration } => {
             args.push(("iteration", iteration.to_string()));
         }
+        StepId::VectorPosition { number } => args.push(("number", number.to_string())),
         _ => {}
     }
     args
+}
+
+/// A level position in words, in the page's language: "Z down, X towards magnetic north".
+/// Built from the position's fields (the shared core's `description()` is English).
+pub fn level_position_words(position: &LevelPosition) -> String {
+    position_words(position.down, position.heading_axis, position.heading_deg)
+}
+
+/// A level position in words from its fields: the axis down (or up), the heading axis and its
+/// magnetic heading (degrees).
+pub fn position_words(down: SignedAxis, heading_axis: Axis, heading_deg: f64) -> String {
+    let face = tf(
+        if down.negative {
+            "calibrate.vector.face.up"
+        } else {
+            "calibrate.vector.face.down"
+        },
+        &[("axis", down.axis.name().to_string())],
+    );
+    let axis = heading_axis.name().to_string();
+    let quarter = heading_deg / 90.0;
+    let heading = if quarter.fract() == 0.0 && (0.0..4.0).contains(&quarter) {
+        let cardinal = ["north", "east", "south", "west"][quarter as usize];
+        tf(
+            &format!("calibrate.vector.heading.{cardinal}"),
+            &[("axis", axis)],
+        )
+    } else {
+        tf(
+            "calibrate.vector.heading.degrees",
+            &[("axis", axis), ("degrees", format_limit(heading_deg))],
+        )
+    };
+    tf(
+        "calibrate.vector.position",
+        &[("face", face), ("heading", heading)],
+    )
 }
 
 /// The step's short title, e.g. "Align X parallel".
@@ -95,10 +137,15 @@ pub fn format_limit(limit: f64) -> String {
     }
 }
 
-/// The instruction in plain words, with the step's axis, position and limits.
-pub fn instruction(step: &Step, abort_reason: Option<&str>) -> String {
+/// The instruction in plain words, with the step's axis, position and limits; `total` is the
+/// number of scalar-calibration positions planned.
+pub fn instruction(step: &Step, abort_reason: Option<&str>, total: Option<usize>) -> String {
     let id = &step.id;
     let mut args = args(id);
+    if let Some(position) = &step.vector_position {
+        args.push(("position", level_position_words(position)));
+        args.push(("total", total.map_or_else(|| "—".into(), |t| t.to_string())));
+    }
     let key = match id {
         StepId::Align {
             position: Position::Parallel,
@@ -119,6 +166,9 @@ pub fn instruction(step: &Step, abort_reason: Option<&str>) -> String {
             limit_of(step, |p| matches!(p, Precondition::Part2Reading { .. }))
         }
         StepId::FieldStability => limit_of(step, |p| matches!(p, Precondition::FieldRange)),
+        StepId::VectorPosition { .. } => {
+            limit_of(step, |p| matches!(p, Precondition::VectorNull { .. }))
+        }
         _ => "—".into(),
     };
     args.push(("limit", limit));

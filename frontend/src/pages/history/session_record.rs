@@ -7,7 +7,7 @@ use taratura_shared::api::{CalibrationStatus, CalibrationView};
 
 use crate::api::{get_json, get_text};
 use crate::i18n::{t, tf};
-use crate::pages::calibrate::results::{K1Results, K2Results, SessionHistory};
+use crate::pages::calibrate::results::{K1Results, K2Results, SessionHistory, VectorResults};
 use crate::pages::coefficients::download_text;
 
 /// The record of session `id`.
@@ -76,6 +76,7 @@ pub fn SessionRecord(
             </Suspense>
             <K1Results view=view_signal />
             <K2Results view=view_signal />
+            <VectorResults view=view_signal />
             <SessionHistory view=view_signal />
         </section>
     }
