@@ -183,6 +183,21 @@ async fn a_calibration_with_24_level_positions_recovers_the_offsets_and_angles()
             }
         }
     }
+    // The scale factors' σ without the site difference's common share (s·u/F).
+    let f_mean = number(&fit["f_mean_nt"]);
+    let noise_only: Vec<String> = (0..3)
+        .map(|a| {
+            let common = scale[a] * 0.1 / f_mean;
+            format!(
+                "{:.3}",
+                (u_scale[a].powi(2) - common.powi(2)).max(0.0).sqrt() * 1e6
+            )
+        })
+        .collect();
+    figures += &format!(
+        "scale σ without ΔF's share: {} ppm\n",
+        noise_only.join(", ")
+    );
     let summary = format!(
         "scalar calibration, 24 positions at rate {RATE}: wall {wall_s:.1} s, instrument \
          {instrument_s:.0} s ({:.1} s per position), RMS |B| − F {:.3} nT → {:.4} nT, \

@@ -120,6 +120,8 @@ pub fn ActionBar(
         }
     };
 
+    // Skipping the scalar calibration's remaining positions is the lesser choice of its step.
+    let lesser = |name: &str| name == "skip" && matches!(step, StepId::VectorPosition { .. });
     let main_buttons = step_buttons(&step)
         .into_iter()
         .map(|(name, label, action)| {
@@ -127,9 +129,14 @@ pub fn ActionBar(
                 Some(action) => send(name, action.clone()),
                 None => writing.set(Some(false)),
             };
+            let class = if lesser(name) {
+                "secondary big"
+            } else {
+                "primary big"
+            };
             view! {
                 <div class="action">
-                    <button class="primary big" data-action=name disabled=disabled on:click=click>
+                    <button class=class data-action=name disabled=disabled on:click=click>
                         {move || t(label)}
                     </button>
                     {error_for(name)}

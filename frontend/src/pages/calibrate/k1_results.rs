@@ -77,13 +77,15 @@ pub fn K1Results(
                 .collect::<Vec<_>>()
         })
     });
-    // Open while part 1 runs and at the end; folded away in part 2, where K2 matters.
+    // Open while part 1 runs and at the end; folded away in part 2 and after, where K2 and the
+    // scalar calibration matter.
     let open = move || {
         view.with(|v| {
             v.as_ref().is_none_or(|v| {
                 !matches!(
                     v.step.id.part(),
                     taratura_shared::procedure::Part::K2
+                        | taratura_shared::procedure::Part::Vector
                         | taratura_shared::procedure::Part::Comparison
                 ) || v.status != taratura_shared::api::CalibrationStatus::Active
             })

@@ -171,8 +171,12 @@ pub fn VectorResults(
 ) -> impl IntoView {
     let results =
         Memo::new(move |_| view.with(|v| v.as_ref().and_then(|v| v.results.vector.clone())));
+    // Built again when the language changes (the panel's words are read once per build).
     view! {
-        {move || results.get().map(|r| view! { <VectorPanel results=r /> })}
+        {move || {
+            let _ = crate::i18n::language();
+            results.get().map(|r| view! { <VectorPanel results=r /> })
+        }}
     }
 }
 
