@@ -318,6 +318,9 @@ async fn scalar_calibration(
         set_position(c).await?;
         if number == 2 {
             shot(c, "02-vector_position-2").await;
+            shot_at(c, "#simulator-panel", "02-simulator-panel").await;
+            let spill = overflowing(c).await?;
+            ensure!(spill.is_empty(), "position 2: {spill:?}");
         }
         record(c, &number.to_string(), number == 3).await?;
     }
