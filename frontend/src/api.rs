@@ -1,9 +1,33 @@
 //! Calls to the server's JSON API.
+//!
+//! Every answer is decoded by [`decode`], one decoder for all of them (see
+//! `taratura_shared::lean_de`): a second one, e.g. `from_value` or gloo's `Response::json`
+//! beside it, would instantiate every answer type's decoder again in the .wasm.
 
+use std::future::Future;
+use std::marker::PhantomData;
+use std::pin::Pin;
+
+use leptos::prelude::*;
 use serde::de::DeserializeOwned;
+use taratura_shared::lean_de;
+
+/// Decodes one JSON answer.
+pub fn decode<T: DeserializeOwned>(text: &str) -> serde_json::Result<T> {
+    lean_de::from_str(text)
+}
+
+// The requests themselves are not generic (only the encoding of a body and the decoding of an
+// answer are): one copy of each in the .wasm, not one per answer type.
 
 /// GETs `path` and decodes the JSON body, turning every failure into a message for the page.
 pub async fn get_json<T: DeserializeOwned>(path: &str) -> Result<T, String> {
+    let text = get_ok(path).await?;
+    decode(&text).map_err(|e| format!("{path}: unexpected answer: {e}"))
+}
+
+/// The body of a successful GET of `path`.
+async fn get_ok(path: &str) -> Result<String, String> {
     let response = gloo_net::http::Request::get(path)
         .send()
         .await
@@ -12,7 +36,7 @@ pub async fn get_json<T: DeserializeOwned>(path: &str) -> Result<T, String> {
         return Err(format!("{path}: HTTP {}", response.status()));
     }
     response
-        .json::<T>()
+        .text()
         .await
         .map_err(|e| format!("{path}: unexpected answer: {e}"))
 }
@@ -39,8 +63,24 @@ async fn send_json<B: serde::Serialize, T: DeserializeOwned>(
     path: &str,
     body: &B,
 ) -> Result<T, String> {
+    let body =
+        serde_json::to_string(body).map_err(|e| format!("cannot encode the request: {e}"))?;
+    // `null` for an answer without a body (204), decoded by the one decoder of every answer.
+    let text = send_ok(request, path, body)
+        .await?
+        .unwrap_or_else(|| "null".to_string());
+    decode(&text).map_err(|e| format!("{path}: unexpected answer: {e}"))
+}
+
+/// The body of a successful request with the JSON `body`; `None` for 204 No Content.
+async fn send_ok(
+    request: gloo_net::http::RequestBuilder,
+    path: &str,
+    body: String,
+) -> Result<Option<String>, String> {
     let response = request
-        .json(body)
+        .header("Content-Type", "application/json")
+        .body(body)
         .map_err(|e| format!("cannot encode the request: {e}"))?
         .send()
         .await
@@ -48,22 +88,28 @@ async fn send_json<B: serde::Serialize, T: DeserializeOwned>(
     if !response.ok() {
         let status = response.status();
         let message = response
-            .json::<serde_json::Value>()
+            .text()
             .await
             .ok()
-            .and_then(|v| v["error"].as_str().map(str::to_string))
+            .and_then(|text| error_text(&text))
             .unwrap_or_else(|| format!("HTTP {status}"));
         return Err(message);
     }
     if response.status() == 204 {
-        // `null` decoded by the same string deserializer as every answer: a second one
-        // (`from_value`) would instantiate every answer type's decoder again in the .wasm.
-        return serde_json::from_str("null").map_err(|e| e.to_string());
+        return Ok(None);
     }
     response
-        .json::<T>()
+        .text()
         .await
+        .map(Some)
         .map_err(|e| format!("{path}: unexpected answer: {e}"))
+}
+
+/// The `error` text of an error answer (`{"error": "…"}`).
+fn error_text(text: &str) -> Option<String> {
+    decode::<serde_json::Value>(text)
+        .ok()
+        .and_then(|v| v["error"].as_str().map(str::to_string))
 }
 
 /// GETs `path` as text (a converted IAGA-2002 day); an error answer's `error` text becomes the
@@ -79,11 +125,72 @@ pub async fn get_text(path: &str) -> Result<String, String> {
         .await
         .map_err(|e| format!("{path}: unreadable answer: {e}"))?;
     if !(200..300).contains(&status) {
-        let message = serde_json::from_str::<serde_json::Value>(&text)
-            .ok()
-            .and_then(|v| v["error"].as_str().map(str::to_string))
-            .unwrap_or_else(|| format!("{path}: HTTP {status}"));
-        return Err(message);
+        return Err(error_text(&text).unwrap_or_else(|| format!("{path}: HTTP {status}")));
     }
     Ok(text)
+}
+
+/// A JSON answer the page shows: GET `path()` again whenever a signal `path` reads changes,
+/// read reactively (`get`) or awaited inside `<Suspense>` (`answer`).
+///
+/// The resource holds the answer's text, decoded where it is read: one `LocalResource` type for
+/// every answer, so Leptos' resource machinery is in the .wasm once instead of once per answer
+/// type (≈ 5 KB each).
+pub struct Fetched<T> {
+    text: LocalResource<Result<Answer, String>>,
+    ty: PhantomData<fn() -> T>,
+}
+
+/// A successful answer: where it came from (for the message if it does not decode) and its
+/// text.
+#[derive(Clone)]
+struct Answer {
+    path: String,
+    text: String,
+}
+
+type AnswerFuture = Pin<Box<dyn Future<Output = Result<Answer, String>>>>;
+
+impl<T> Clone for Fetched<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for Fetched<T> {}
+
+impl<T: DeserializeOwned> Fetched<T> {
+    pub fn new(path: impl Fn() -> String + 'static) -> Fetched<T> {
+        Fetched {
+            text: answers(Box::new(move || fetch(path()))),
+            ty: PhantomData,
+        }
+    }
+
+    /// The answer once it is in (reactive).
+    pub fn get(&self) -> Option<Result<T, String>> {
+        self.text.with(|answer| answer.as_ref().map(Self::decoded))
+    }
+
+    /// The answer, waiting for it (inside `<Suspense>`, as `LocalResource`'s `.await`).
+    pub async fn answer(self) -> Result<T, String> {
+        Self::decoded(&self.text.await)
+    }
+
+    fn decoded(answer: &Result<Answer, String>) -> Result<T, String> {
+        let Answer { path, text } = answer.as_ref().map_err(Clone::clone)?;
+        decode(text).map_err(|e| format!("{path}: unexpected answer: {e}"))
+    }
+}
+
+/// The one resource type of every [`Fetched`].
+fn answers(fetcher: Box<dyn Fn() -> AnswerFuture>) -> LocalResource<Result<Answer, String>> {
+    LocalResource::new(fetcher)
+}
+
+fn fetch(path: String) -> AnswerFuture {
+    Box::pin(async move {
+        let text = get_ok(&path).await?;
+        Ok(Answer { path, text })
+    })
 }

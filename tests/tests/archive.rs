@@ -4,44 +4,11 @@
 //! the observatory with items waiting loses none of them; from another observatory the
 //! instrument's history is found through the archive, naming where it came from.
 
-use std::path::Path;
-use std::time::Duration;
-
 use serde_json::{Value, json};
+use taratura_tests::archive::{TokenStore, eventually, token_cli, token_file};
+use taratura_tests::calibration::Operator;
 use taratura_tests::client::ApiClient;
-use taratura_tests::server::{TaraturaServer, taratura_bin};
-
-fn archive_cli(data_dir: &Path, args: &[&str]) -> Value {
-    let output = std::process::Command::new(taratura_bin())
-        .args(["archive", "token"])
-        .args(args)
-        .arg("--data-dir")
-        .arg(data_dir)
-        .output()
-        .expect("taratura archive runs");
-    assert!(
-        output.status.success(),
-        "archive token {args:?}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).expect("JSON on stdout")
-}
-
-/// Polls `what` until `done` holds, or panics after `seconds`.
-async fn eventually(
-    seconds: u64,
-    what: &str,
-    mut check: impl AsyncFnMut() -> Option<Value>,
-) -> Value {
-    let deadline = std::time::Instant::now() + Duration::from_secs(seconds);
-    loop {
-        if let Some(value) = check().await {
-            return value;
-        }
-        assert!(std::time::Instant::now() < deadline, "never: {what}");
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    }
-}
+use taratura_tests::server::TaraturaServer;
 
 async fn archive_sets(archive: &ApiClient, serial: u64) -> Vec<Value> {
     let (_, sets) = archive
@@ -55,19 +22,20 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
     let port = taratura_tests::free_port();
     let listen = format!("127.0.0.1:{port}");
     let archive = TaraturaServer::start(&["--archive", "--listen", &listen]).await;
-    let issued = archive_cli(archive.data_dir(), &["add", "LAQ"]);
+    let issued = token_cli(TokenStore::DataDir(archive.data_dir()), &["add", "LAQ"]);
     assert_eq!(issued["name"], "LAQ");
     let token = issued["token"].as_str().expect("a token").to_string();
     assert_eq!(token.len(), 64);
-    let listed = archive_cli(archive.data_dir(), &["list"]);
+    let listed = token_cli(TokenStore::DataDir(archive.data_dir()), &["list"]);
     assert_eq!(listed[0]["name"], "LAQ", "{listed}");
     assert!(
         !listed.to_string().contains(&token),
         "the token is shown once only"
     );
     let secrets = tempfile::tempdir().expect("temp dir");
-    let token_file = secrets.path().join("archive.token");
-    std::fs::write(&token_file, format!("{token}\n")).expect("token file");
+    // Written by hand, with the newline an editor leaves: the server trims it.
+    let laq_token = secrets.path().join("archive.token");
+    std::fs::write(&laq_token, format!("{token}\n")).expect("token file");
 
     let url = format!("http://{listen}");
     let observatory = TaraturaServer::simulated(
@@ -78,7 +46,7 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
             "--archive-url",
             &url,
             "--archive-token-file",
-            token_file.to_str().expect("UTF-8 path"),
+            laq_token.to_str().expect("UTF-8 path"),
         ],
     )
     .await;
@@ -100,6 +68,15 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
     // The archive goes down; a .def is imported at the observatory meanwhile.
     let mut archive = archive;
     assert!(archive.terminate().await.success());
+    // A session finishes meanwhile (it writes K1z and K2z: two more sets).
+    let (mut op, _) = Operator::start(
+        &laq,
+        json!({"k1_axes": ["z"], "k2_axes": ["z"], "check_field_before_start": false,
+               "comparison": false, "site_difference": {"delta_f_nt": 0.0, "u_nt": 0.1}}),
+    )
+    .await;
+    let end = op.run_to_end().await;
+    assert_eq!(end["status"], "done", "{}", end["step"]);
     let (_, take) = laq.post("/api/control/take", json!({})).await;
     assert_eq!(take["holder"], "admin", "{take}");
     let status = laq.status().await;
@@ -114,7 +91,8 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
     assert_eq!(written["outcome"], "coefficients_written", "{written}");
     let waiting = eventually(30, "the failure in the outbox", async || {
         let (_, s) = laq.get("/api/archive/status").await;
-        (s["pending"] == 1 && !s["last_error"].is_null()).then_some(s)
+        // The session's two sets, the session, the import.
+        (s["pending"].as_u64() >= Some(4) && !s["last_error"].is_null()).then_some(s)
     })
     .await;
     assert!(
@@ -140,22 +118,37 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
     })
     .await;
     let sets = archive_sets(&central, serial).await;
-    assert_eq!(sets.len(), 2, "{sets:?}");
-    assert_eq!(sets[1]["kind"], "import");
-    assert_eq!(sets[1]["note"], "from LEMI025_new.def");
     let local = {
         let (_, l) = laq
             .get(&format!("/api/instruments/{serial}/coefficients"))
             .await;
-        l
+        l.as_array().cloned().unwrap_or_default()
     };
-    assert_eq!(local[1]["id"], sets[1]["id"], "the same UUID on both");
+    let ids = |s: &[Value]| s.iter().map(|v| v["id"].to_string()).collect::<Vec<_>>();
+    // Every set exactly once, under the same UUID on both: the read one, the session's, the
+    // import.
+    assert_eq!(ids(&sets), ids(&local), "{sets:?}");
+    assert!(sets.len() >= 3, "{sets:?}");
+    assert!(sets.iter().any(|s| s["kind"] == "calibration"), "{sets:?}");
+    let last = sets.last().expect("sets");
+    assert_eq!(last["kind"], "import");
+    assert_eq!(last["note"], "from LEMI025_new.def");
+    // The session too, once.
+    let (_, sessions) = central
+        .get(&format!("/api/instruments/{serial}/calibrations"))
+        .await;
+    let sessions = sessions.as_array().cloned().unwrap_or_default();
+    assert_eq!(sessions.len(), 1, "{sessions:?}");
+    assert_eq!(sessions[0]["id"], op.id);
+    assert_eq!(sessions[0]["source"], "archive");
 
     // From another observatory (no instrument of its own, a token of its own), the instrument
     // is found through the archive, its sets named as coming from LAQ.
-    let issued = archive_cli(archive.data_dir(), &["add", "DUR"]);
-    let dur_token = secrets.path().join("dur.token");
-    std::fs::write(&dur_token, issued["token"].as_str().expect("token")).expect("token file");
+    let dur_token = token_file(
+        TokenStore::DataDir(archive.data_dir()),
+        "DUR",
+        secrets.path(),
+    );
     let elsewhere = TaraturaServer::start(&[
         "--observatory",
         "DUR",
@@ -174,7 +167,7 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
         .get(&format!("/api/instruments/{serial}/coefficients"))
         .await;
     let remote_sets = remote_sets.as_array().cloned().unwrap_or_default();
-    assert_eq!(remote_sets.len(), 2, "{remote_sets:?}");
+    assert_eq!(remote_sets.len(), sets.len(), "{remote_sets:?}");
     assert!(
         remote_sets
             .iter()
@@ -186,12 +179,12 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
         .get(&format!("/api/instruments/{serial}/coefficients"))
         .await;
     let own = own.as_array().cloned().unwrap_or_default();
-    assert_eq!(own.len(), 2, "{own:?}");
+    assert_eq!(own.len(), sets.len(), "{own:?}");
     assert!(own.iter().all(|s| s["source"] == "local"), "{own:?}");
     drop(elsewhere);
 
     // The token revoked: the next push is refused, and stays queued with the archive's words.
-    let revoked = archive_cli(archive.data_dir(), &["revoke", "LAQ"]);
+    let revoked = token_cli(TokenStore::DataDir(archive.data_dir()), &["revoke", "LAQ"]);
     assert_eq!(revoked["revoked"], true);
     let mut restored = imported.clone();
     restored["K2z"] = status["coefficients"]["K2z"].clone();
@@ -214,7 +207,7 @@ async fn the_outbox_survives_a_down_archive_a_revoked_token_and_a_crash() {
             .contains("revoked"),
         "{refused}"
     );
-    assert_eq!(archive_sets(&central, serial).await.len(), 2);
+    assert_eq!(archive_sets(&central, serial).await.len(), sets.len());
 
     // A crash with the item waiting: after the restart it is still there.
     let mut observatory = observatory;

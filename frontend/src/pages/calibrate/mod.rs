@@ -44,6 +44,7 @@ use start_form::StartForm;
 use step_screen::StepScreen;
 use steps::tag;
 use vector_results::VectorResults;
+use taratura_shared::time_text::format_utc;
 
 /// The guided calibration procedure. No props.
 #[component]
@@ -116,7 +117,7 @@ fn Wizard() -> impl IntoView {
                         ("id", v.id.to_string()),
                         ("instrument", instrument_words(&v.instrument)),
                         ("operator", v.operator.clone()),
-                        ("started", v.started.format("%Y-%m-%d %H:%M").to_string()),
+                        ("started", format_utc(&v.started, "%Y-%m-%d %H:%M")),
                     ],
                 )
             })

@@ -17,7 +17,7 @@ use leptos::task::spawn_local;
 use taratura_shared::api::{CommandOutcome, InstrumentCommand, UserInfo};
 use taratura_shared::coefficients::Coefficients as CoefficientSet;
 
-use crate::api::{get_json, post_json};
+use crate::api::{Fetched, post_json};
 use crate::i18n::{t, tf};
 use crate::live::LiveFeed;
 use access::{Access, AccessNote};
@@ -26,12 +26,13 @@ pub(crate) use def_file::{download_def, download_text};
 use editor::{Editor, Origin};
 use snapshots::Snapshots;
 use table::CoefficientTable;
+use taratura_shared::time_text::format_utc;
 use write_dialog::{Proposal, WriteDialog};
 
 #[component]
 pub fn Coefficients() -> impl IntoView {
     let feed = LiveFeed::use_context();
-    let me = LocalResource::new(|| get_json::<UserInfo>("/api/me"));
+    let me = Fetched::<UserInfo>::new(|| "/api/me".into());
     let access = Memo::new(move |_| {
         let user = me.get().and_then(Result::ok);
         let controller = feed
@@ -179,7 +180,7 @@ fn origin_label(origin: &Origin) -> String {
 /// `LEMI025_007_2026-12-12.def`: the station and the day (UT) the file was made.
 fn export_name(station: Option<u8>) -> String {
     let day = chrono::DateTime::from_timestamp_millis(js_sys::Date::now() as i64)
-        .map(|t| t.format("%Y-%m-%d").to_string())
+        .map(|t| format_utc(&t, "%Y-%m-%d"))
         .unwrap_or_default();
     match station {
         Some(s) => format!("LEMI025_{s:03}_{day}.def"),

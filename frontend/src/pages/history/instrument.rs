@@ -8,9 +8,10 @@ use taratura_shared::api::{
 
 use super::set_diff::SetDifference;
 use super::trend::TrendPlots;
-use crate::api::get_json;
+use crate::api::Fetched;
 use crate::i18n::{t, tf};
 use crate::pages::coefficients::download_def;
+use taratura_shared::time_text::format_utc;
 
 /// The timeline, the trends and the set comparison of instrument `serial`.
 #[component]
@@ -22,18 +23,27 @@ pub fn InstrumentHistory(
     /// Opens a session's record.
     open: Callback<(Option<u32>, Option<i64>)>,
 ) -> impl IntoView {
-    let sets = LocalResource::new(move || async move {
-        get_json::<Vec<CoefficientSetView>>(&format!("/api/instruments/{serial}/coefficients"))
-            .await
+    let sets = Fetched::<Vec<CoefficientSetView>>::new(move || {
+        format!("/api/instruments/{serial}/coefficients")
     });
-    let sessions = LocalResource::new(move || async move {
-        get_json::<Vec<CalibrationSummary>>(&format!("/api/instruments/{serial}/calibrations"))
-            .await
+    let sessions = Fetched::<Vec<CalibrationSummary>>::new(move || {
+        format!("/api/instruments/{serial}/calibrations")
     });
     // The two sets compared: A and B, by id.
     let chosen_a = RwSignal::new(None::<String>);
     let chosen_b = RwSignal::new(None::<String>);
     let export_error = RwSignal::new(None::<String>);
+    // Two sets to compare by default, once the sets are in: the first and the last. (An
+    // effect, not a write inside the view's render: that would re-render what it renders.)
+    Effect::new(move |_| {
+        if let Some(Ok(sets)) = sets.get()
+            && chosen_a.get_untracked().is_none()
+            && sets.len() >= 2
+        {
+            chosen_a.set(sets.first().map(|s| s.id.clone()));
+            chosen_b.set(sets.last().map(|s| s.id.clone()));
+        }
+    });
 
     let content = move || {
         let sets = match sets.get() {
@@ -48,11 +58,6 @@ pub fn InstrumentHistory(
             Some(Ok(s)) => s,
             _ => Vec::new(),
         };
-        // Two sets to compare by default: the first and the last.
-        if chosen_a.get_untracked().is_none() && sets.len() >= 2 {
-            chosen_a.set(sets.first().map(|s| s.id.clone()));
-            chosen_b.set(sets.last().map(|s| s.id.clone()));
-        }
         let timeline = timeline(&sets, &sessions);
         let sets_for_diff = sets.clone();
         let pair = Memo::new(move |_| {
@@ -85,12 +90,12 @@ pub fn InstrumentHistory(
                                 let (id_a, id_b) = (id.clone(), id.clone());
                                 let file = format!(
                                     "LEMI025_{serial}_{}.def",
-                                    set.time.format("%Y%m%dT%H%M%S")
+                                    format_utc(&set.time, "%Y%m%dT%H%M%S")
                                 );
                                 let coefficients = set.coefficients;
                                 view! {
                                     <tr class="set" data-kind=set.kind.as_str() data-set=id.clone()>
-                                        <td>{set.time.format("%Y-%m-%d %H:%M").to_string()}</td>
+                                        <td>{format_utc(&set.time, "%Y-%m-%d %H:%M")}</td>
                                         <td>{kind_text(set.kind)}{set.note.clone().map(|n| format!(" · {n}"))}
                                             {set.session.map(|s| format!(" · {}", tf("history.session_n", &[("id", s.to_string())])))}</td>
                                         <td>{set.observatory.clone().unwrap_or_else(|| "—".into())}</td>
@@ -114,7 +119,7 @@ pub fn InstrumentHistory(
                                 let is_open = move || selected_session.get() == Some(id);
                                 view! {
                                     <tr class="session" data-session=id.to_string() class:selected=is_open>
-                                        <td>{s.started.format("%Y-%m-%d %H:%M").to_string()}</td>
+                                        <td>{format_utc(&s.started, "%Y-%m-%d %H:%M")}</td>
                                         <td colspan="3">{tf("history.session_line", &[
                                             ("id", id.to_string()),
                                             ("status", status_text(s.status)),

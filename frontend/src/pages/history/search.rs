@@ -3,8 +3,9 @@
 use leptos::prelude::*;
 use taratura_shared::api::{InstrumentSummary, RecordSource};
 
-use crate::api::get_json;
+use crate::api::Fetched;
 use crate::i18n::{t, tf};
+use taratura_shared::time_text::format_utc;
 
 /// The search form and the instruments found.
 #[component]
@@ -21,10 +22,8 @@ pub fn InstrumentSearch(
     let to = RwSignal::new(String::new());
     // The query last sent; the list follows it.
     let query = RwSignal::new(String::new());
-    let found = LocalResource::new(move || {
-        let path = format!("/api/instruments{}", query.get());
-        async move { get_json::<Vec<InstrumentSummary>>(&path).await }
-    });
+    let found =
+        Fetched::<Vec<InstrumentSummary>>::new(move || format!("/api/instruments{}", query.get()));
     let search = move |ev: leptos::ev::SubmitEvent| {
         ev.prevent_default();
         let mut parts = Vec::new();
@@ -85,8 +84,8 @@ pub fn InstrumentSearch(
                                     <td>{format!("{} #{}", i.model, serial)}</td>
                                     <td>{i.station.map_or("—".to_string(), |s| s.to_string())}</td>
                                     <td>{i.observatory.clone().unwrap_or_else(|| "—".into())}</td>
-                                    <td>{i.first_seen.format("%Y-%m-%d").to_string()}</td>
-                                    <td>{i.last_seen.format("%Y-%m-%d").to_string()}</td>
+                                    <td>{format_utc(&i.first_seen, "%Y-%m-%d")}</td>
+                                    <td>{format_utc(&i.last_seen, "%Y-%m-%d")}</td>
                                     <td>{match i.source {
                                         RecordSource::Local => t("history.source.local"),
                                         RecordSource::Archive => t("history.source.archive"),
