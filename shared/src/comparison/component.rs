@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ComparisonError;
+use super::level_order::level_order;
 
 /// Fewer pairs than this give a line through every point and a meaningless spread.
 pub const MIN_PAIRS: usize = 3;
@@ -233,15 +234,12 @@ pub fn compare_pairs_with(
     let offset = mean_y - scale_ratio * mean_x;
     // Differences about their mean: mean_y − mean_x, computed from the centred values.
     let mean_difference = mean_y - mean_x;
-    let mut differences = Vec::with_capacity(n);
-    let mut residuals = Vec::with_capacity(n);
-    for (&x, &y) in reference.iter().zip(candidate) {
-        let (dx, dy) = (x - mean_x, y - mean_y);
-        differences.push(dy - dx);
-        residuals.push(dy - scale_ratio * dx);
-    }
-    let sdd: f64 = differences.iter().map(|d| d * d).sum();
-    let residual_squares: f64 = residuals.iter().map(|r| r * r).sum();
+    // The errors about the means, recomputed where needed rather than stored: a day's
+    // comparison then holds no more than its two series.
+    let difference = |i: usize| (candidate[i] - mean_y) - (reference[i] - mean_x);
+    let residual = |i: usize| (candidate[i] - mean_y) - scale_ratio * (reference[i] - mean_x);
+    let sdd: f64 = (0..n).map(|i| difference(i) * difference(i)).sum();
+    let residual_squares: f64 = (0..n).map(|i| residual(i) * residual(i)).sum();
     // A flat candidate has no correlation to speak of (not 0, which would read as "unrelated").
     let correlation = if is_flat(candidate, syy) {
         None
@@ -255,18 +253,17 @@ pub fn compare_pairs_with(
     let q_c = precision
         .candidate_resolution
         .unwrap_or_else(|| detect_resolution(candidate));
-    let level_order = level_order(reference);
+    let reference_order = level_order(reference, q_r);
 
     // The slope: scatter (inflated for correlation) or the rounding floor, whichever is more.
     let residual_variance = residual_squares / (count - 2.0);
-    let inflation = correlation_inflation(&residuals, &level_order);
+    let inflation = correlation_inflation(n, residual, &reference_order);
     let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
     // Equal rounded values share one rounding error (a sensor standing still reads the same
     // value many times): the floor counts each group of equal values once, with its weight.
-    // The candidate follows the reference closely: from its order, the sort has little to do.
-    let candidate_order = level_order_from(candidate, level_order.iter().copied());
+    let candidate_order = level_order(candidate, q_c);
     let candidate_groups = RoundingGroups::of(candidate, &candidate_order, q_c, mean_x, reference);
-    let reference_groups = RoundingGroups::of(reference, &level_order, q_r, mean_x, reference);
+    let reference_groups = RoundingGroups::of(reference, &reference_order, q_r, mean_x, reference);
     let slope_floor = (q_c * q_c * candidate_groups.leverage
         + scale_ratio * scale_ratio * q_r * q_r * reference_groups.leverage)
         / 12.0
@@ -279,7 +276,7 @@ pub fn compare_pairs_with(
 
     // The mean difference: the same, about the mean.
     let difference_variance = sdd / (count - 1.0);
-    let difference_inflation = correlation_inflation(&differences, &level_order);
+    let difference_inflation = correlation_inflation(n, difference, &reference_order);
     let mean_floor = (q_c * q_c * candidate_groups.multiplicity
         + q_r * q_r * reference_groups.multiplicity)
         / 12.0
@@ -465,38 +462,15 @@ impl RoundingGroups {
     }
 }
 
-/// Indices of the reference values in increasing level (ties in time order).
-fn level_order(reference: &[f64]) -> Vec<usize> {
-    level_order_from(reference, 0..reference.len())
-}
-
-/// [`level_order`] of `values`, sorting from the arrangement `start` (every index once): the
-/// result is the same whatever the start, and a start that is nearly in order already (the
-/// candidate taken in the reference's level order) sorts in nearly linear time.
-fn level_order_from(values: &[f64], start: impl IntoIterator<Item = usize>) -> Vec<usize> {
-    // Sorting (key, index) pairs of plain integers, without an indirection per comparison, is
-    // several times faster than sorting indices by their values; the index breaks ties, so the
-    // order is the stable one. The key orders as `f64::total_cmp` does.
-    let mut keyed: Vec<(i64, usize)> = start
-        .into_iter()
-        .map(|i| {
-            let bits = values[i].to_bits() as i64;
-            (bits ^ ((((bits >> 63) as u64) >> 1) as i64), i)
-        })
-        .collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
-}
-
 /// How many points count as one independent point, from the lag-1 autocorrelation ρ of the
-/// centred `errors` in time order and in `level_order`, whichever is larger: `(1 + ρ)/(1 − ρ)`
+/// centred errors `error(i)` of the `n` points in time order and in `level_order`, whichever is larger: `(1 + ρ)/(1 − ρ)`
 /// (the variance of a mean of an AR(1) series), at least 1 and at most n/3 (never fewer than
 /// three independent points).
-fn correlation_inflation(errors: &[f64], level_order: &[usize]) -> f64 {
-    let in_time = lag1_autocorrelation(errors.iter().copied());
-    let in_level = lag1_autocorrelation(level_order.iter().map(|&i| errors[i]));
+fn correlation_inflation(n: usize, error: impl Fn(usize) -> f64, level_order: &[usize]) -> f64 {
+    let in_time = lag1_autocorrelation((0..n).map(&error));
+    let in_level = lag1_autocorrelation(level_order.iter().map(|&i| error(i)));
     let rho = in_time.max(in_level).clamp(0.0, 1.0);
-    let most = (errors.len() as f64 / MIN_PAIRS as f64).max(1.0);
+    let most = (n as f64 / MIN_PAIRS as f64).max(1.0);
     if rho >= 1.0 {
         return most;
     }
@@ -696,30 +670,6 @@ mod tests {
         );
         assert!(exact.resolvable, "{}", exact.verdict);
         assert!(exact.verdict.starts_with("resolved: "), "{}", exact.verdict);
-    }
-
-    #[test]
-    fn the_level_order_is_the_stable_total_order() {
-        let values = [
-            3.0,
-            -0.0,
-            0.0,
-            -2.5,
-            3.0,
-            f64::NEG_INFINITY,
-            1e-300,
-            -1e-300,
-            3.0,
-        ];
-        let mut expected: Vec<usize> = (0..values.len()).collect();
-        expected.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
-        assert_eq!(level_order(&values), expected);
-        let reversed = (0..values.len()).rev();
-        assert_eq!(
-            level_order_from(&values, reversed),
-            expected,
-            "whatever the start"
-        );
     }
 
     #[test]

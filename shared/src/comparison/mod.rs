@@ -23,6 +23,7 @@ pub mod align;
 pub mod cadence;
 pub mod component;
 mod error;
+mod level_order;
 pub mod report;
 
 pub use align::{TimedValue, pair_by_time};
