@@ -1,16 +1,23 @@
 //! Every string the pages show goes through one catalogue: `t("page.key")`.
 //!
-//! The catalogues are JSON files, one folder per language and one file per page
-//! (`frontend/i18n/<lang>/<page>.json`, a flat object of key → text), compiled into the bundle:
-//! the app works offline on the observatory LAN. A third language is one more folder and one
-//! more line in [`LANGUAGES`]. A key missing in a language falls back to English, and a key
+//! The catalogue of a language is one JSON file, `frontend/i18n/<lang>.json`, a flat object of
+//! key → text (keys start with the page's name). Trunk copies the files into the bundle
+//! (`dist/i18n/`) and the page fetches its language's from the server it came from, so it works
+//! offline on the observatory LAN; a browser downloads only its own language, and a language
+//! added costs the `.wasm` nothing. A third language is one more file and one more variant in
+//! [`Lang`]. English is always loaded: a key missing in a language falls back to it, and a key
 //! missing everywhere shows as itself, so a gap is visible, never blank.
+//!
+//! The app mounts once English and the remembered language are loaded ([`load_for_start`]);
+//! switching language loads the new one first, then switches ([`set_language`]). A catalogue's
+//! address carries a hash of all catalogues (`?v=…`, from `build.rs`), because the server
+//! lets browsers keep bundle files for good: new texts get a new address.
 //!
 //! Placeholders are `{name}`, filled by [`tf`]. The chosen language is remembered in the
 //! browser (`localStorage["taratura.lang"]`).
 
+use std::cell::RefCell;
 use std::collections::HashMap;
-use std::sync::OnceLock;
 
 use leptos::prelude::*;
 
@@ -38,60 +45,56 @@ impl Lang {
     }
 
     pub fn from_code(code: &str) -> Option<Lang> {
-        LANGUAGES.iter().map(|(l, _)| *l).find(|l| l.code() == code)
+        LANGUAGES.iter().copied().find(|l| l.code() == code)
     }
 }
 
-/// Each language's catalogue files (page name, JSON text).
-const LANGUAGES: &[(Lang, &[(&str, &str)])] = &[
-    (
-        Lang::En,
-        &[
-            ("common", include_str!("../i18n/en/common.json")),
-            ("calibrate", include_str!("../i18n/en/calibrate.json")),
-            ("live", include_str!("../i18n/en/live.json")),
-            ("coefficients", include_str!("../i18n/en/coefficients.json")),
-            ("compare", include_str!("../i18n/en/compare.json")),
-            ("history", include_str!("../i18n/en/history.json")),
-        ],
-    ),
-    (
-        Lang::It,
-        &[
-            ("common", include_str!("../i18n/it/common.json")),
-            ("calibrate", include_str!("../i18n/it/calibrate.json")),
-            ("live", include_str!("../i18n/it/live.json")),
-            ("coefficients", include_str!("../i18n/it/coefficients.json")),
-            ("compare", include_str!("../i18n/it/compare.json")),
-            ("history", include_str!("../i18n/it/history.json")),
-        ],
-    ),
-];
+/// Every language, in the switch's order.
+const LANGUAGES: &[Lang] = &[Lang::En, Lang::It];
+
+/// Changes whenever a catalogue file does (see `build.rs`).
+const CATALOGUE_HASH: &str = env!("TARATURA_I18N_HASH");
 
 const STORAGE_KEY: &str = "taratura.lang";
 
-type Catalogue = HashMap<&'static str, HashMap<String, String>>;
+thread_local! {
+    /// The loaded languages: code → key → text.
+    static LOADED: RefCell<HashMap<&'static str, HashMap<String, String>>> =
+        RefCell::new(HashMap::new());
+}
 
-/// All catalogues, parsed once. A file that is not a flat JSON object of strings is a build
-/// mistake: it is reported on the console and left out (its keys then fall back).
-fn catalogues() -> &'static Catalogue {
-    static ALL: OnceLock<Catalogue> = OnceLock::new();
-    ALL.get_or_init(|| {
-        let mut all: Catalogue = HashMap::new();
-        for (lang, files) in LANGUAGES {
-            let table = all.entry(lang.code()).or_default();
-            for (page, text) in *files {
-                match crate::api::decode::<HashMap<String, String>>(text) {
-                    Ok(entries) => table.extend(entries),
-                    Err(e) => leptos::logging::error!(
-                        "i18n/{}/{page}.json is not a flat object of strings: {e}",
-                        lang.code()
-                    ),
-                }
-            }
+/// Fetches the catalogue of `lang` unless it is loaded already. One that cannot be fetched or
+/// is not a flat JSON object of strings is reported on the console and left out: its keys then
+/// fall back to English, or show as themselves.
+async fn load(lang: Lang) {
+    if LOADED.with(|l| l.borrow().contains_key(lang.code())) {
+        return;
+    }
+    let path = format!("/i18n/{}.json?v={CATALOGUE_HASH}", lang.code());
+    let table = match crate::api::get_json::<HashMap<String, String>>(&path).await {
+        Ok(table) => table,
+        Err(e) => {
+            leptos::logging::error!("the interface's texts, {path}: {e}");
+            HashMap::new()
         }
-        all
-    })
+    };
+    LOADED.with(|l| l.borrow_mut().insert(lang.code(), table));
+}
+
+/// The language the browser remembers (default English).
+fn remembered() -> Lang {
+    window()
+        .local_storage()
+        .ok()
+        .flatten()
+        .and_then(|s| s.get_item(STORAGE_KEY).ok().flatten())
+        .and_then(|code| Lang::from_code(&code))
+        .unwrap_or(Lang::En)
+}
+
+/// Loads English and the remembered language: what the first view needs.
+pub async fn load_for_start() {
+    futures::future::join(load(Lang::En), load(remembered())).await;
 }
 
 /// The current language, shared by every component.
@@ -100,27 +103,28 @@ pub struct Language(pub RwSignal<Lang>);
 
 /// Puts the language in context, from the browser's memory (default English).
 pub fn provide_language() {
-    let stored = window()
-        .local_storage()
-        .ok()
-        .flatten()
-        .and_then(|s| s.get_item(STORAGE_KEY).ok().flatten())
-        .and_then(|code| Lang::from_code(&code))
-        .unwrap_or(Lang::En);
-    provide_context(Language(RwSignal::new(stored)));
-}
-
-/// Switches the language and remembers it.
-pub fn set_language(lang: Lang) {
-    if let Some(Language(signal)) = use_context::<Language>() {
-        signal.set(lang);
-    }
-    if let Some(storage) = window().local_storage().ok().flatten() {
-        let _ = storage.set_item(STORAGE_KEY, lang.code());
-    }
+    let lang = remembered();
     if let Some(root) = document().document_element() {
         let _ = root.set_attribute("lang", lang.code());
     }
+    provide_context(Language(RwSignal::new(lang)));
+}
+
+/// Switches the language, once its texts are loaded, and remembers it.
+pub fn set_language(lang: Lang) {
+    let Some(Language(signal)) = use_context::<Language>() else {
+        return;
+    };
+    leptos::task::spawn_local(async move {
+        load(lang).await;
+        signal.set(lang);
+        if let Some(storage) = window().local_storage().ok().flatten() {
+            let _ = storage.set_item(STORAGE_KEY, lang.code());
+        }
+        if let Some(root) = document().document_element() {
+            let _ = root.set_attribute("lang", lang.code());
+        }
+    });
 }
 
 /// The current language (reactive).
@@ -130,7 +134,7 @@ pub fn language() -> Lang {
 
 /// Every language, for the switch.
 pub fn languages() -> impl Iterator<Item = Lang> {
-    LANGUAGES.iter().map(|(l, _)| *l)
+    LANGUAGES.iter().copied()
 }
 
 /// The text of `key` in the current language (reactive: re-runs when the language changes).
@@ -148,27 +152,13 @@ pub fn tf(key: &str, args: &[(&str, String)]) -> String {
 }
 
 fn lookup(lang: Lang, key: &str) -> String {
-    let all = catalogues();
-    all.get(lang.code())
-        .and_then(|c| c.get(key))
-        .or_else(|| all.get(Lang::En.code()).and_then(|c| c.get(key)))
-        .cloned()
-        .unwrap_or_else(|| key.to_string())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_key_of_english_exists_in_every_language_and_every_file_parses() {
-        let all = catalogues();
-        let english = all.get("en").expect("English");
-        for lang in languages() {
-            let table = all.get(lang.code()).expect("a catalogue");
-            for key in english.keys() {
-                assert!(table.contains_key(key), "{} lacks {key}", lang.code());
-            }
-        }
-    }
+    LOADED.with(|loaded| {
+        let loaded = loaded.borrow();
+        loaded
+            .get(lang.code())
+            .and_then(|c| c.get(key))
+            .or_else(|| loaded.get(Lang::En.code()).and_then(|c| c.get(key)))
+            .cloned()
+            .unwrap_or_else(|| key.to_string())
+    })
 }

@@ -11,9 +11,13 @@ mod pages;
 
 fn main() {
     console_error_panic_hook::set_once();
-    leptos::mount::mount_to_body(app::App);
-    // For the figures (tests/src/bin/ui_bench.rs): when the app's first view is in the page.
-    if let Some(performance) = web_sys::window().and_then(|w| w.performance()) {
-        let _ = performance.mark("taratura-mounted");
-    }
+    // The first view is drawn in its language: its texts first (one round trip to the server).
+    leptos::task::spawn_local(async {
+        i18n::load_for_start().await;
+        leptos::mount::mount_to_body(app::App);
+        // For the figures (tests/src/bin/ui_bench.rs): when the app's first view is in the page.
+        if let Some(performance) = web_sys::window().and_then(|w| w.performance()) {
+            let _ = performance.mark("taratura-mounted");
+        }
+    });
 }

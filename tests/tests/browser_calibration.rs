@@ -459,6 +459,33 @@ async fn calibrate(c: &Client, obs: &Client, api: &ApiClient) -> anyhow::Result<
     );
     shot(c, "done-italian").await;
 
+    // Remembered: a reload comes back in Italian, its texts fetched before the first view (the
+    // title is never a raw key or the English one on the way).
+    c.refresh().await?;
+    let mut seen = Vec::new();
+    until("the Italian title after a reload", PAGE, || {
+        let seen = &mut seen;
+        async move {
+            let s = shown(c).await?;
+            if !s.title.is_empty() {
+                seen.push(s.title.clone());
+            }
+            Ok((s.title == "Taratura completata").then_some(()))
+        }
+    })
+    .await?;
+    ensure!(
+        seen.iter().all(|t| t == "Taratura completata"),
+        "titles shown while reloading: {seen:?}"
+    );
+    let lang = c
+        .execute("return document.documentElement.lang;", vec![])
+        .await?;
+    ensure!(
+        lang == "it",
+        "the page's lang attribute after a reload: {lang}"
+    );
+
     // The instrument holds its truth.
     let (_, list) = api.get("/api/calibrations").await;
     let id = list[0]["id"].as_i64().context("a session id")?;

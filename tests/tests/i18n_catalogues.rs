@@ -1,24 +1,31 @@
-//! The interface's string catalogues (`frontend/i18n/<lang>/<page>.json`): every key of English
+//! The interface's string catalogues (`frontend/i18n/<lang>.json`): every key of English
 //! exists in every language, with the same `{placeholders}`, and no text is empty. Read from the
 //! files themselves, because the front-end crate's own tests do not run on the host.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use taratura_tests::workspace_root;
 
-type Catalogue = BTreeMap<String, BTreeMap<String, String>>;
+/// language code → (key → text), one file each.
+type Catalogues = BTreeMap<String, BTreeMap<String, String>>;
 
-/// page name → (key → text) of one language's folder.
-fn read_language(dir: &Path) -> Catalogue {
-    let mut pages = Catalogue::new();
+fn catalogue_dir() -> PathBuf {
+    workspace_root().join("frontend").join("i18n")
+}
+
+fn read_catalogues(dir: &Path) -> Catalogues {
+    let mut languages = Catalogues::new();
     let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     for entry in entries {
         let path = entry.expect("a folder entry").path();
-        if path.extension().and_then(|e| e.to_str()) != Some("json") {
-            continue;
-        }
-        let page = path
+        assert_eq!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("json"),
+            "{}: only <lang>.json files belong in frontend/i18n",
+            path.display()
+        );
+        let lang = path
             .file_stem()
             .and_then(|s| s.to_str())
             .expect("a UTF-8 file name")
@@ -30,9 +37,9 @@ fn read_language(dir: &Path) -> Catalogue {
                 path.display()
             )
         });
-        pages.insert(page, entries);
+        languages.insert(lang, entries);
     }
-    pages
+    languages
 }
 
 fn placeholders(text: &str) -> BTreeSet<String> {
@@ -49,54 +56,30 @@ fn placeholders(text: &str) -> BTreeSet<String> {
 
 #[test]
 fn every_key_of_english_exists_in_every_language_with_the_same_placeholders() {
-    let root = workspace_root().join("frontend").join("i18n");
-    let english = read_language(&root.join("en"));
-    assert!(
-        !english.is_empty(),
-        "no English catalogue in {}",
-        root.display()
-    );
-    let mut languages = 0;
+    let all = read_catalogues(&catalogue_dir());
+    let english = all.get("en").expect("frontend/i18n/en.json");
+    assert!(english.len() > 100, "only {} English texts", english.len());
+    assert!(all.len() >= 2, "only {} language(s)", all.len());
     let mut problems = Vec::new();
-    for entry in std::fs::read_dir(&root).expect("frontend/i18n") {
-        let dir = entry.expect("a folder entry").path();
-        let Some(lang) = dir.file_name().and_then(|n| n.to_str()).map(str::to_string) else {
-            continue;
-        };
-        if !dir.is_dir() {
-            continue;
-        }
-        languages += 1;
-        let catalogue = read_language(&dir);
-        for (page, keys) in &english {
-            let Some(translated) = catalogue.get(page) else {
-                problems.push(format!("{lang}: no {page}.json"));
-                continue;
-            };
-            for (key, text) in keys {
-                match translated.get(key) {
-                    None => problems.push(format!("{lang}/{page}.json lacks {key}")),
-                    Some(t) if t.trim().is_empty() => {
-                        problems.push(format!("{lang}/{page}.json: {key} is empty"));
-                    }
-                    Some(t) if placeholders(t) != placeholders(text) => problems.push(format!(
-                        "{lang}/{page}.json: {key} has placeholders {:?}, English has {:?}",
-                        placeholders(t),
-                        placeholders(text)
-                    )),
-                    Some(_) => {}
+    for (lang, translated) in &all {
+        for (key, text) in english {
+            match translated.get(key) {
+                None => problems.push(format!("{lang}.json lacks {key}")),
+                Some(t) if t.trim().is_empty() => {
+                    problems.push(format!("{lang}.json: {key} is empty"));
                 }
+                Some(t) if placeholders(t) != placeholders(text) => problems.push(format!(
+                    "{lang}.json: {key} has placeholders {:?}, English has {:?}",
+                    placeholders(t),
+                    placeholders(text)
+                )),
+                Some(_) => {}
             }
-            for key in translated.keys().filter(|k| !keys.contains_key(*k)) {
-                problems.push(format!("{lang}/{page}.json has {key}, which English lacks"));
-            }
+        }
+        for key in translated.keys().filter(|k| !english.contains_key(*k)) {
+            problems.push(format!("{lang}.json has {key}, which English lacks"));
         }
     }
-    assert!(
-        languages >= 2,
-        "only {languages} language folder(s) in {}",
-        root.display()
-    );
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
@@ -107,4 +90,29 @@ fn placeholders_are_found() {
         BTreeSet::from(["line".to_string(), "key".to_string()])
     );
     assert!(placeholders("none").is_empty());
+}
+
+/// The app fetches `/i18n/<code>.json` for each code its `Lang` knows
+/// (`frontend/src/i18n.rs`): a file without a language would never reach a page, and a
+/// language without a file would be a failed request in every browser that picks it.
+#[test]
+fn every_language_of_the_app_has_a_catalogue_and_every_catalogue_a_language() {
+    let source = std::fs::read_to_string(workspace_root().join("frontend/src/i18n.rs"))
+        .expect("frontend/src/i18n.rs");
+    let code_fn = source
+        .split_once("pub fn code(self) -> &'static str {")
+        .and_then(|(_, rest)| rest.split_once("pub fn name"))
+        .map(|(body, _)| body)
+        .expect("Lang::code in frontend/src/i18n.rs");
+    let codes: BTreeSet<String> = code_fn
+        .split("=> \"")
+        .skip(1)
+        .filter_map(|rest| rest.split_once('"').map(|(code, _)| code.to_string()))
+        .collect();
+    let files: BTreeSet<String> = read_catalogues(&catalogue_dir()).into_keys().collect();
+    assert!(
+        codes.contains("en") && codes.contains("it"),
+        "codes {codes:?}"
+    );
+    assert_eq!(codes, files, "Lang's codes against frontend/i18n/*.json");
 }

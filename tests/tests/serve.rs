@@ -39,6 +39,30 @@ async fn the_release_binary_serves_the_embedded_front_end() {
     assert_eq!(response.headers()["content-type"], "application/wasm");
     let bytes = response.bytes().await.expect("wasm body");
     assert_eq!(&bytes[..4], b"\0asm");
+
+    // The interface's texts, which the page fetches (frontend/src/i18n.rs): the catalogue of
+    // every language, as JSON, the same as in the repository, whatever version it is asked as.
+    let root = taratura_tests::workspace_root()
+        .join("frontend")
+        .join("i18n");
+    let mut served = 0;
+    for file in std::fs::read_dir(&root).expect("frontend/i18n") {
+        let file = file.expect("an entry").path();
+        let name = file.file_name().expect("a name").to_string_lossy();
+        let url = server.url(&format!("/i18n/{name}?v=0123456789abcdef"));
+        let response = reqwest::get(&url).await.expect("GET a catalogue");
+        assert_eq!(response.status(), 200, "{url}");
+        assert_eq!(
+            response.headers()["content-type"],
+            "application/json",
+            "{url}"
+        );
+        let text = response.text().await.expect("a catalogue's body");
+        let expected = std::fs::read_to_string(&file).expect("the file");
+        assert_eq!(text, expected, "{url}");
+        served += 1;
+    }
+    assert!(served >= 2, "{served} catalogue files served");
 }
 
 #[test]

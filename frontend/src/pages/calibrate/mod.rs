@@ -43,8 +43,8 @@ use simulator_panel::SimulatorPanel;
 use start_form::StartForm;
 use step_screen::StepScreen;
 use steps::tag;
-use vector_results::VectorResults;
 use taratura_shared::time_text::format_utc;
+use vector_results::VectorResults;
 
 /// The guided calibration procedure. No props.
 #[component]
