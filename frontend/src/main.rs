@@ -12,7 +12,8 @@ mod pages;
 fn main() {
     console_error_panic_hook::set_once();
     // The first view is drawn in its language: its texts first (one round trip to the server).
-    leptos::task::spawn_local(async {
+    // wasm-bindgen's executor: Leptos' own is set up by the mount below.
+    wasm_bindgen_futures::spawn_local(async {
         i18n::load_for_start().await;
         leptos::mount::mount_to_body(app::App);
         // For the figures (tests/src/bin/ui_bench.rs): when the app's first view is in the page.

@@ -460,23 +460,35 @@ async fn calibrate(c: &Client, obs: &Client, api: &ApiClient) -> anyhow::Result<
     shot(c, "done-italian").await;
 
     // Remembered: a reload comes back in Italian, its texts fetched before the first view (the
-    // title is never a raw key or the English one on the way).
+    // pages' names are never raw keys or English on the way). The finished session has been
+    // closed, so the page comes back to the start form.
     c.refresh().await?;
-    let mut seen = Vec::new();
-    until("the Italian title after a reload", PAGE, || {
-        let seen = &mut seen;
-        async move {
-            let s = shown(c).await?;
-            if !s.title.is_empty() {
-                seen.push(s.title.clone());
+    let navs = std::cell::RefCell::new(Vec::new());
+    let seen = &navs;
+    until(
+        "the Italian pages' names after a reload",
+        PAGE,
+        || async move {
+            let nav = c
+                .execute(
+                    "const n = document.querySelector('nav.pages'); return n ? n.innerText : '';",
+                    vec![],
+                )
+                .await?;
+            let nav = nav.as_str().unwrap_or_default().to_string();
+            if nav.trim().is_empty() {
+                return Ok(None);
             }
-            Ok((s.title == "Taratura completata").then_some(()))
-        }
-    })
+            seen.borrow_mut().push(nav.clone());
+            Ok(nav.contains("In diretta").then_some(()))
+        },
+    )
     .await?;
+    let navs = navs.into_inner();
     ensure!(
-        seen.iter().all(|t| t == "Taratura completata"),
-        "titles shown while reloading: {seen:?}"
+        navs.iter()
+            .all(|n| n.contains("In diretta") && n.contains("Storico") && !n.contains("nav.")),
+        "the pages' names shown while reloading: {navs:?}"
     );
     let lang = c
         .execute("return document.documentElement.lang;", vec![])

@@ -16,7 +16,7 @@ use taratura_shared::procedure::StepId;
 use super::session::Session;
 use super::steps::level_position_words;
 use crate::api::{get_json, post_json};
-use crate::i18n::{t, tf};
+use crate::i18n::{Lang, language, t, tf};
 use crate::me::Me;
 
 /// The presets of `POST /api/simulator/orientation`, with their label keys.
@@ -55,6 +55,14 @@ pub fn SimulatorPanel() -> impl IntoView {
         }
     });
     let message = RwSignal::new(None::<(bool, String)>);
+    // A message stays in the language it was written in: a switch of language clears it.
+    Effect::new(move |previous: Option<Lang>| {
+        let now = language();
+        if previous.is_some_and(|p| p != now) {
+            message.set(None);
+        }
+        now
+    });
     let fault = RwSignal::new("corrupt".to_string());
     let post = move |path: &'static str, body: Value, done: String| {
         // Cleared first: the message that follows is this request's answer.
