@@ -172,3 +172,21 @@ pub async fn check_tables_fit(c: &Client) -> anyhow::Result<()> {
     ensure!(bad.is_empty(), "tables wider than their box: {bad:?}");
     Ok(())
 }
+
+/// Polls `check` every 100 ms until it gives a value or `timeout` passes.
+pub async fn until<T, F, Fut>(what: &str, timeout: Duration, mut check: F) -> anyhow::Result<T>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = anyhow::Result<Option<T>>>,
+{
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(value) = check().await? {
+            return Ok(value);
+        }
+        if start.elapsed() > timeout {
+            anyhow::bail!("timed out after {timeout:?} waiting for {what}");
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}

@@ -16,7 +16,7 @@ use serde_json::Value;
 use taratura_tests::artifacts_dir;
 use taratura_tests::browser::Browser;
 use taratura_tests::client::ApiClient;
-use taratura_tests::pages::log_in;
+use taratura_tests::pages::{log_in, until};
 use taratura_tests::server::TaraturaServer;
 
 mod calibration_support;
@@ -93,24 +93,6 @@ async fn shown(c: &Client) -> anyhow::Result<Shown> {
         last_error: text("last"),
         title: text("title").unwrap_or_default(),
     })
-}
-
-/// Polls `check` every 100 ms until it gives a value or `timeout` passes.
-async fn until<T, F, Fut>(what: &str, timeout: Duration, mut check: F) -> anyhow::Result<T>
-where
-    F: FnMut() -> Fut,
-    Fut: std::future::Future<Output = anyhow::Result<Option<T>>>,
-{
-    let start = Instant::now();
-    loop {
-        if let Some(value) = check().await? {
-            return Ok(value);
-        }
-        if start.elapsed() > timeout {
-            bail!("timed out after {timeout:?} waiting for {what}");
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
 }
 
 /// Waits until the session has been idle for two looks 300 ms apart (a finished action may be

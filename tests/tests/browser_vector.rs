@@ -15,7 +15,7 @@ use taratura_tests::artifacts_dir;
 use taratura_tests::browser::Browser;
 use taratura_tests::calibration::{Operator, step_tag};
 use taratura_tests::client::ApiClient;
-use taratura_tests::pages::log_in;
+use taratura_tests::pages::{log_in, until};
 use taratura_tests::server::TaraturaServer;
 
 mod calibration_support;
@@ -80,24 +80,6 @@ async fn shown(c: &Client) -> anyhow::Result<Value> {
         vec![],
     )
     .await?)
-}
-
-/// Polls `check` every 100 ms until it gives a value or `timeout` passes.
-async fn until<T, F, Fut>(what: &str, timeout: Duration, mut check: F) -> anyhow::Result<T>
-where
-    F: FnMut() -> Fut,
-    Fut: std::future::Future<Output = anyhow::Result<Option<T>>>,
-{
-    let start = Instant::now();
-    loop {
-        if let Some(value) = check().await? {
-            return Ok(value);
-        }
-        if start.elapsed() > timeout {
-            bail!("timed out after {timeout:?} waiting for {what}");
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
 }
 
 /// Sets the named position with the simulator panel and waits for its answer, which names
