@@ -17,7 +17,7 @@ use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
 use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_serial};
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::connect::DatabaseUrl;
-use crate::storage::{DATABASE_FILE, Storage};
+use crate::storage::{DATABASE_FILE, HistoryStore, Storage};
 use crate::{AppState, app, bridge};
 
 /// The simulator's saved world, in `<data-dir>/simulator/`.
@@ -289,7 +289,7 @@ async fn read_coefficients_when_streaming(state: Arc<AppState>) {
 /// stored by an earlier start or set in the page.
 async fn own_observatory(
     args: &ServeArgs,
-    storage: &dyn Storage,
+    storage: &dyn HistoryStore,
 ) -> anyhow::Result<Option<taratura_shared::api::Observatory>> {
     let Some(code) = &args.observatory else {
         return Ok(storage.own_observatory().await?);

@@ -20,7 +20,8 @@ pub struct AppState {
     /// Serve the front end from this folder instead of the bundle embedded in the binary
     /// (development with `trunk build --watch`).
     pub ui_dir: Option<PathBuf>,
-    /// Users, sessions, audit trail, coefficient snapshots.
+    /// Everything kept across restarts (users and logins, the audit trail, coefficients,
+    /// calibrations, the history, the archive and its outbox), on SQLite or PostgreSQL.
     pub storage: Arc<dyn Storage>,
     /// Which operator may change the instrument right now.
     pub control: ControlLock,

@@ -4,7 +4,7 @@
 use taratura_shared::api::Role;
 
 use super::password::generate_password;
-use crate::storage::{Storage, StorageError};
+use crate::storage::{StorageError, UserStore};
 
 /// Name of the operator created on first start.
 pub const FIRST_OPERATOR: &str = "admin";
@@ -12,7 +12,7 @@ pub const FIRST_OPERATOR: &str = "admin";
 /// If there are no users, creates the operator `admin` with a random password and returns
 /// `(name, password)` for the caller to show once; `None` when users already exist.
 pub async fn ensure_first_operator(
-    storage: &dyn Storage,
+    storage: &dyn UserStore,
 ) -> Result<Option<(String, String)>, StorageError> {
     if storage.count_users().await? > 0 {
         return Ok(None);

@@ -11,7 +11,7 @@ use taratura_shared::api::Role;
 
 use super::serve::DEFAULT_DATA_DIR;
 use crate::auth::password::generate_password;
-use crate::storage::{DATABASE_FILE, SqliteStorage, Storage};
+use crate::storage::{DATABASE_FILE, SqliteStorage, UserStore};
 
 #[derive(Debug, Args)]
 pub struct UserArgs {
@@ -109,7 +109,7 @@ fn read_password(stdin: &mut impl BufRead) -> anyhow::Result<String> {
 
 /// Creates the user; with `password` `None`, generates one and includes it in the JSON.
 pub async fn add(
-    storage: &dyn Storage,
+    storage: &dyn UserStore,
     name: &str,
     role: Role,
     password: Option<String>,
@@ -128,7 +128,7 @@ pub async fn add(
 
 /// Sets the password; with `password` `None`, generates one and includes it in the JSON.
 pub async fn passwd(
-    storage: &dyn Storage,
+    storage: &dyn UserStore,
     name: &str,
     password: Option<String>,
 ) -> anyhow::Result<Value> {
@@ -149,7 +149,7 @@ pub async fn passwd(
 }
 
 /// All users: `[{name, role, created_at}]` by name.
-pub async fn list(storage: &dyn Storage) -> anyhow::Result<Value> {
+pub async fn list(storage: &dyn UserStore) -> anyhow::Result<Value> {
     Ok(serde_json::to_value(storage.list_users().await?)?)
 }
 

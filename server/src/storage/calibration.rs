@@ -8,7 +8,8 @@ use taratura_shared::api::{
 use taratura_shared::coefficients::Coefficients;
 use taratura_shared::procedure::Procedure;
 
-/// Everything about a session except its history: rewritten with every entry.
+/// Everything about a session except its history: rewritten with every entry. Its `Option`
+/// fields came with later releases: missing from an older record, they read as `None`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationRecord {
     pub status: CalibrationStatus,
@@ -29,21 +30,16 @@ pub struct CalibrationRecord {
     pub restore_dac: bool,
     /// The DAC codes the session last set: after a restart, the instrument is checked
     /// against them and set again if it differs.
-    #[serde(default)]
     pub expected_dac: Option<[i16; 3]>,
     /// A long action that was running when this was written: after a crash it is started
     /// again from its beginning (it applied nothing yet).
-    #[serde(default)]
     pub pending: Option<PendingAction>,
     /// The IAGA code of the observatory the session ran at, when the server knew it.
-    #[serde(default)]
     pub observatory: Option<String>,
     /// The reference magnetometer the server was reading when the session started.
-    #[serde(default)]
     pub reference_instrument: Option<String>,
     /// A UUID: the session keeps one id in every database it reaches (the archive). Sessions
     /// stored before it existed have none.
-    #[serde(default)]
     pub uuid: Option<String>,
 }
 

@@ -5,7 +5,7 @@ use chrono::TimeDelta;
 use super::at;
 use crate::storage::{DATABASE_FILE, SqliteStorage, Storage, StorageError};
 
-on_both_backends!(
+on_every_backend!(
     archive_tokens_are_one_per_name_revocable_and_found_by_hash,
     pushed_sessions_are_kept_once_per_uuid,
     the_outbox_delivers_in_order_with_retries,

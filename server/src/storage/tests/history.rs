@@ -9,7 +9,7 @@ use crate::storage::{
     InstrumentQuery, InstrumentSighting, NewCoefficientSet, SqliteStorage, Storage, StorageError,
 };
 
-on_both_backends!(
+on_every_backend!(
     the_own_observatory_is_one_and_kept,
     instruments_are_found_by_serial_station_and_observatory,
     coefficient_sets_keep_their_order_bits_and_ids,

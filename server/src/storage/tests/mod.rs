@@ -1,17 +1,22 @@
-//! One suite of behaviour, run against the in-memory database and a real file.
+//! One suite of behaviour, run on every backend: SQLite in memory, an SQLite file, and a fresh
+//! PostgreSQL database ([`pg_cluster`]). The same store serves all three: a test that passes on
+//! one and fails on another has found a difference the one schema was meant to remove.
 
 use chrono::{DateTime, TimeDelta, TimeZone, Utc};
 use serde_json::json;
 use taratura_shared::api::{Role, UserInfo};
 use taratura_shared::coefficients::{Coefficients, write_def};
 
-use super::{DATABASE_FILE, NewAuditEntry, NewSnapshot, SqliteStorage, Storage, StorageError};
+use super::{
+    AuditStore, CoefficientStore, DATABASE_FILE, NewAuditEntry, NewSnapshot, SqliteStorage,
+    Storage, StorageError, UserStore,
+};
 
 const HOUR: TimeDelta = TimeDelta::hours(1);
 
-/// Runs `$suite(&dyn Storage)` once in memory, once on a file in a fresh temp folder and once
-/// on a fresh PostgreSQL database ([`pg_cluster`]).
-macro_rules! on_both_backends {
+/// Runs `$suite(&storage)` (a `&dyn Storage` or `&dyn Tables`) once in memory, once on a file
+/// in a fresh temp folder and once on a fresh PostgreSQL database ([`pg_cluster`]).
+macro_rules! on_every_backend {
     ($($suite:ident),* $(,)?) => {$(
         mod $suite {
             #[tokio::test]
@@ -41,7 +46,7 @@ macro_rules! on_both_backends {
     )*};
 }
 
-on_both_backends!(
+on_every_backend!(
     users_are_created_listed_and_counted,
     user_names_are_checked_and_unique_regardless_of_case,
     passwords_verify_and_can_be_changed,
@@ -50,11 +55,16 @@ on_both_backends!(
     audit_entries_list_newest_first_with_paging,
     snapshots_keep_exact_coefficients_and_def_text,
     calibrations_keep_their_record_and_history_and_one_active_per_instrument,
+    concurrent_entries_of_one_session_are_all_kept,
 );
 
 mod archive;
 mod history;
 pub(crate) mod pg_cluster;
+mod previous_release;
+mod schema;
+
+pub(crate) use schema::Tables;
 
 pub(super) fn at(seconds: i64) -> DateTime<Utc> {
     Utc.timestamp_opt(1_700_000_000 + seconds, 123_000_000)
@@ -417,7 +427,8 @@ fn each_sqlite_migration_has_a_postgresql_twin_and_no_more() {
             (1, "access".to_string()),
             (2, "calibrations".to_string()),
             (3, "history".to_string()),
-            (4, "archive".to_string())
+            (4, "archive".to_string()),
+            (5, "one schema".to_string()),
         ]
     );
     assert_eq!(names(sqlx::migrate!("./migrations/postgres")), sqlite);
@@ -429,7 +440,6 @@ async fn a_database_file_keeps_everything_across_reopening() {
     // Parent folders are created.
     let path = dir.path().join("data").join("site").join(DATABASE_FILE);
     let storage = SqliteStorage::open(&path).await.expect("open");
-    assert_eq!(storage.path(), Some(path.as_path()));
     storage
         .create_user("anna", Role::Operator, "anna-password")
         .await
@@ -639,4 +649,35 @@ async fn calibrations_keep_their_record_and_history_and_one_active_per_instrumen
         .expect("get")
         .expect("there");
     assert_eq!(back.record.pending, pending.pending);
+}
+
+async fn concurrent_entries_of_one_session_are_all_kept(storage: &dyn Storage) {
+    use taratura_shared::api::CalibrationEventView;
+    let record = calibration(22, 0);
+    let id = storage.create_calibration(&record).await.expect("create");
+    let entries: Vec<CalibrationEventView> = (0..8)
+        .map(|i| CalibrationEventView {
+            time: at(i),
+            user: "anna".into(),
+            event: None,
+            outcome: None,
+            note: Some(format!("note {i}")),
+        })
+        .collect();
+    let appends = entries
+        .iter()
+        .map(|entry| storage.append_calibration_entry(id, entry, &record));
+    for result in futures::future::join_all(appends).await {
+        result.expect("append");
+    }
+    let stored = storage
+        .get_calibration(id)
+        .await
+        .expect("get")
+        .expect("there");
+    let mut notes: Vec<String> = stored.entries.into_iter().filter_map(|e| e.note).collect();
+    notes.sort();
+    assert_eq!(notes.len(), 8, "{notes:?}");
+    notes.dedup();
+    assert_eq!(notes.len(), 8, "each entry once");
 }
