@@ -22,7 +22,8 @@ pub enum Cadence {
 }
 
 impl Cadence {
-    fn period_ms(self) -> i64 {
+    /// The period between two values, ms.
+    pub fn period_ms(self) -> i64 {
         match self {
             Cadence::Second => 1000,
             Cadence::Minute => 60_000,
@@ -91,14 +92,64 @@ pub struct Converted {
     pub duplicates: usize,
 }
 
-/// Converts 10 Hz samples (any order) to an IAGA-2002 file at `cadence` covering the UT days
-/// the samples fall in.
-pub fn to_iaga(
-    samples: &[FieldSample],
-    cadence: Cadence,
-    provenance: &Provenance,
-) -> Result<Converted, ConvertError> {
-    let code = provenance.station_code.as_str();
+/// One temperature pair of a 10 Hz reading: the sensor's (TF) and the electronics' (TE), °C.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TemperatureSample {
+    pub time: DateTime<Utc>,
+    /// [sensor TF, electronics TE], °C.
+    pub celsius: [f64; 2],
+}
+
+/// The filtered values of whole UT days at one cadence: what the IAGA-2002 and the ImagCDF
+/// files hold (the IAGA-2002 file rounds the field to 0.01 nT, the ImagCDF keeps the doubles).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilteredDay {
+    pub cadence: Cadence,
+    /// Time of the first value: 00:00 UT of the first day, ms since 1970.
+    pub start_ms: i64,
+    /// Full field X, Y, Z (nT), one value per period; `None` where less than 90 % of the
+    /// filter's weight was recorded.
+    pub field_nt: [Vec<Option<f64>>; 3],
+    /// Sensor (TF) and electronics (TE) temperatures (°C) through the same filters.
+    pub temperature_c: [Vec<Option<f64>>; 2],
+    /// 10 Hz readings that fell on a slot already taken (a frame recorded twice): the first
+    /// one was kept.
+    pub duplicates: usize,
+}
+
+impl FilteredDay {
+    /// No values: for checking a header before the filtering.
+    pub fn empty(cadence: Cadence) -> FilteredDay {
+        FilteredDay {
+            cadence,
+            start_ms: 0,
+            field_nt: [Vec::new(), Vec::new(), Vec::new()],
+            temperature_c: [Vec::new(), Vec::new()],
+            duplicates: 0,
+        }
+    }
+
+    /// Number of values per column.
+    pub fn len(&self) -> usize {
+        self.field_nt[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Time of value `k`, ms since 1970.
+    pub fn time_ms(&self, k: usize) -> i64 {
+        self.start_ms + k as i64 * self.cadence.period_ms()
+    }
+
+    /// Number of UT days covered.
+    pub fn days(&self) -> i64 {
+        self.len() as i64 * self.cadence.period_ms() / DAY_MS
+    }
+}
+
+fn check_station_code(code: &str) -> Result<(), ConvertError> {
     if code.len() != 3
         || !code
             .bytes()
@@ -106,18 +157,73 @@ pub fn to_iaga(
     {
         return Err(ConvertError::BadStationCode(code.to_string()));
     }
-    let mut slots = Vec::with_capacity(samples.len());
-    for (index, sample) in samples.iter().enumerate() {
-        let ms = sample.time.timestamp_millis();
-        let exact = ms % 100 == 0 && sample.time.timestamp_subsec_nanos() % 1_000_000 == 0;
-        if !exact {
-            return Err(ConvertError::OffGrid {
-                index,
-                time: sample.time.to_rfc3339(),
-            });
-        }
-        slots.push(ms / 100);
+    Ok(())
+}
+
+/// The 0.1 s slot of a time, or why it has none.
+fn slot_of(index: usize, time: &DateTime<Utc>) -> Result<i64, ConvertError> {
+    let ms = time.timestamp_millis();
+    let exact = ms % 100 == 0 && time.timestamp_subsec_nanos().is_multiple_of(1_000_000);
+    if !exact {
+        return Err(ConvertError::OffGrid {
+            index,
+            time: time.to_rfc3339(),
+        });
     }
+    Ok(ms / 100)
+}
+
+/// Converts 10 Hz samples (any order) to an IAGA-2002 file at `cadence` covering the UT days
+/// the samples fall in.
+pub fn to_iaga(
+    samples: &[FieldSample],
+    cadence: Cadence,
+    provenance: &Provenance,
+) -> Result<Converted, ConvertError> {
+    check_station_code(&provenance.station_code)?;
+    let day = filter_day(samples, &[], cadence)?;
+    iaga_of(&day, provenance)
+}
+
+/// The IAGA-2002 file of filtered days: X, Y, Z to 0.01 nT, F not recorded.
+pub fn iaga_of(day: &FilteredDay, provenance: &Provenance) -> Result<Converted, ConvertError> {
+    check_station_code(&provenance.station_code)?;
+    let mut records = Vec::with_capacity(day.len());
+    for k in 0..day.len() {
+        let value = |axis: usize| match day.field_nt[axis][k] {
+            Some(v) => IagaValue::Value(round_hundredths(v)),
+            None => IagaValue::Missing,
+        };
+        records.push(DataRecord::new(
+            naive(day.time_ms(k)),
+            [value(0), value(1), value(2), IagaValue::NotRecorded],
+        ));
+    }
+    Ok(Converted {
+        header: header(day.cadence, provenance),
+        records,
+        duplicates: day.duplicates,
+    })
+}
+
+/// Filters 10 Hz field samples and, if given, temperatures (any order, on the 0.1 s grid) to
+/// `cadence` over the UT days the field samples fall in. Temperatures outside those days are
+/// not used.
+pub fn filter_day(
+    samples: &[FieldSample],
+    temperatures: &[TemperatureSample],
+    cadence: Cadence,
+) -> Result<FilteredDay, ConvertError> {
+    let slots = samples
+        .iter()
+        .enumerate()
+        .map(|(index, sample)| slot_of(index, &sample.time))
+        .collect::<Result<Vec<i64>, ConvertError>>()?;
+    let temperature_slots = temperatures
+        .iter()
+        .enumerate()
+        .map(|(index, sample)| slot_of(index, &sample.time))
+        .collect::<Result<Vec<i64>, ConvertError>>()?;
     let (Some(&first), Some(&last)) = (slots.iter().min(), slots.iter().max()) else {
         return Err(ConvertError::NoSamples);
     };
@@ -132,68 +238,118 @@ pub fn to_iaga(
         });
     }
 
-    // 10 Hz series per axis from a minute before the first day to a minute after the last,
-    // so that every window at the edges of the days sees what was recorded.
+    // 10 Hz series from a minute before the first day to a minute after the last, so that
+    // every window at the edges of the days sees what was recorded. One column at a time: a
+    // day of 10 Hz slots is 14 MB a column.
     let margin = 60_000;
     let start_ms = day_start - margin;
     let length = ((day_end + margin - start_ms) / 100) as usize;
-    let mut axes = vec![vec![None; length]; 3];
-    let mut duplicates = 0;
-    for (sample, slot) in samples.iter().zip(&slots) {
-        let index = ((slot * 100 - start_ms) / 100) as usize;
-        if axes[0][index].is_some() {
-            duplicates += 1;
-            continue;
-        }
-        for (axis, value) in axes.iter_mut().zip(sample.field_nt) {
-            axis[index] = Some(value);
-        }
-    }
-
+    let index_of = |slot: i64| -> Option<usize> {
+        let index = slot * 100 - start_ms;
+        (index >= 0 && (index / 100) < length as i64).then_some((index / 100) as usize)
+    };
     let period = cadence.period_ms();
     let count = ((day_end - day_start) / period) as usize;
-    let second = ten_hz_to_second();
-    let columns: Vec<RegularSeries> = axes
-        .into_iter()
-        .map(|values| {
-            let ten_hz = RegularSeries {
-                start_ms,
-                period_ms: 100,
-                values,
-            };
-            match cadence {
-                Cadence::Second => decimate(&second, &ten_hz, day_start, count),
-                Cadence::Minute => {
-                    let seconds_start = day_start - margin;
-                    let seconds = decimate(
-                        &second,
-                        &ten_hz,
-                        seconds_start,
-                        ((day_end + margin - seconds_start) / 1000) as usize,
-                    );
-                    decimate(&second_to_minute(), &seconds, day_start, count)
-                }
-            }
-        })
-        .collect();
-
-    let mut records = Vec::with_capacity(count);
-    for k in 0..count {
-        let ms = day_start + k as i64 * period;
-        let value = |axis: usize| match columns[axis].values[k] {
-            Some(v) => IagaValue::Value(round_hundredths(v)),
-            None => IagaValue::Missing,
+    let filter = |values: Vec<Option<f64>>| -> Vec<Option<f64>> {
+        let second = ten_hz_to_second();
+        let ten_hz = RegularSeries {
+            start_ms,
+            period_ms: 100,
+            values,
         };
-        records.push(DataRecord::new(
-            naive(ms),
-            [value(0), value(1), value(2), IagaValue::NotRecorded],
-        ));
+        let values = match cadence {
+            Cadence::Second => decimate(&second, &ten_hz, day_start, count),
+            Cadence::Minute => {
+                let seconds_start = day_start - margin;
+                let seconds = decimate(
+                    &second,
+                    &ten_hz,
+                    seconds_start,
+                    ((day_end + margin - seconds_start) / 1000) as usize,
+                );
+                decimate(&second_to_minute(), &seconds, day_start, count)
+            }
+        };
+        values.values
+    };
+
+    // The first reading of a slot is kept; the others are counted.
+    let mut kept = vec![false; length];
+    let mut duplicates = 0;
+    let mut first_of_slot = Vec::with_capacity(samples.len());
+    for &slot in &slots {
+        // Field samples always fall inside the range they define.
+        let index = index_of(slot).unwrap_or(0);
+        if kept[index] {
+            duplicates += 1;
+            first_of_slot.push(None);
+        } else {
+            kept[index] = true;
+            first_of_slot.push(Some(index));
+        }
     }
-    Ok(Converted {
-        header: header(cadence, provenance),
-        records,
+    drop(kept);
+    let field_nt = [0, 1, 2].map(|axis| {
+        let mut values = vec![None; length];
+        for (sample, index) in samples.iter().zip(&first_of_slot) {
+            if let Some(index) = index {
+                values[*index] = Some(sample.field_nt[axis]);
+            }
+        }
+        filter(values)
+    });
+    let temperature_c = [0, 1].map(|which| {
+        if temperatures.is_empty() {
+            return vec![None; count];
+        }
+        let mut values = vec![None; length];
+        for (sample, &slot) in temperatures.iter().zip(&temperature_slots) {
+            if let Some(index) = index_of(slot)
+                && values[index].is_none()
+            {
+                values[index] = Some(sample.celsius[which]);
+            }
+        }
+        filter(values)
+    });
+    let mut day = FilteredDay {
+        cadence,
+        start_ms: day_start,
+        field_nt,
+        temperature_c,
         duplicates,
-    })
+    };
+    trim_empty_days(&mut day);
+    Ok(day)
+}
+
+/// Leaves out a first or last day without a single value: a day file's first frames (GPS mark
+/// 00:00:00) have their first readings 0.3 s before midnight, which would otherwise add a
+/// whole day of 99999 before it.
+fn trim_empty_days(day: &mut FilteredDay) {
+    let per_day = (DAY_MS / day.cadence.period_ms()) as usize;
+    let has_values = |day: &FilteredDay, d: usize| {
+        let range = d * per_day..(d + 1) * per_day;
+        day.field_nt
+            .iter()
+            .any(|column| column[range.clone()].iter().any(Option::is_some))
+    };
+    let keep = |columns: &mut [Vec<Option<f64>>], range: std::ops::Range<usize>| {
+        for column in columns {
+            *column = column[range.clone()].to_vec();
+        }
+    };
+    while day.days() > 1 && !has_values(day, 0) {
+        let range = per_day..day.len();
+        keep(&mut day.field_nt, range.clone());
+        keep(&mut day.temperature_c, range);
+        day.start_ms += DAY_MS;
+    }
+    while day.days() > 1 && !has_values(day, day.days() as usize - 1) {
+        let range = 0..day.len() - per_day;
+        keep(&mut day.field_nt, range.clone());
+        keep(&mut day.temperature_c, range);
+    }
 }
 
 fn round_hundredths(value: f64) -> f64 {
@@ -374,6 +530,27 @@ mod tests {
         );
         let header = write_iaga(&converted.header, &converted.records).expect("writes");
         assert!(header.contains("filtered 1-minute (00:15-01:45)"));
+    }
+
+    #[test]
+    fn a_day_is_not_preceded_by_the_last_readings_of_the_day_before() {
+        // Readings from 23:59:59.7 of the day before to 00:10: one day of values.
+        let samples = readings(-1, 600, 0..0)
+            .into_iter()
+            .filter(|s| {
+                s.time.timestamp_millis() % 86_400_000 >= 86_399_700
+                    || s.time.timestamp_millis() % 86_400_000 < 600_000
+            })
+            .collect::<Vec<_>>();
+        assert!(samples[0].time.timestamp_millis() % 86_400_000 == 86_399_700);
+        let day = filter_day(&samples, &[], Cadence::Second).expect("filters");
+        assert_eq!(day.days(), 1);
+        assert_eq!(day.start_ms % 86_400_000, 0);
+        assert_eq!(day.start_ms, 1_796_947_200_000);
+        // Readings over two days keep both.
+        let two = readings(-3600, 3600, 0..0);
+        let day = filter_day(&two, &[], Cadence::Minute).expect("filters");
+        assert_eq!(day.days(), 2);
     }
 
     #[test]

@@ -265,7 +265,7 @@ mod tests {
 
         use crate::AppState;
         use crate::instrument::tests::fake::{FakeConfig, connect};
-        use crate::storage::{SqliteStorage, Storage};
+        use crate::storage::{SqliteStorage, UserStore};
 
         let storage = SqliteStorage::in_memory().await.expect("database");
         storage

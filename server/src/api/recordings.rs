@@ -2,7 +2,10 @@
 //!
 //! - `GET /api/recordings` — the recorded days, newest first;
 //! - `GET /api/recordings/{name}/iaga2002?cadence=1s|1min&station=CODE` — one day converted to
-//!   IAGA-2002 with the same filters as `taratura convert` (INTERMAGNET Gaussian), as text.
+//!   IAGA-2002 with the same filters as `taratura convert` (INTERMAGNET Gaussian), as text;
+//! - `GET /api/recordings/{name}/imagcdf?cadence=1s|1min&station=CODE` — the same values as
+//!   ImagCDF 1.3 (`application/x-cdf`, named by the standard in `Content-Disposition`), the
+//!   observatory this server is at (`--observatory`) in its attributes where known.
 //!
 //! Readable by every logged-in user. Only names the listing gives are served: a name is never
 //! turned into a path it was not listed under.
@@ -20,9 +23,11 @@ use chrono::NaiveDate;
 use serde::Deserialize;
 use taratura_shared::api::RecordedDay;
 use taratura_shared::convert::Cadence;
+use taratura_shared::convert_file::recording_to_imagcdf;
 use taratura_shared::convert_lemibin::{Site, lemibin_to_iaga};
 use taratura_shared::iaga::{IagaFile, write_iaga};
 use taratura_shared::protocol::{DEFAULT_TIME_SHIFT, LemiBinHeader, RECORD_LEN};
+use taratura_shared::ten_hz::{InputFormat, TenHzRecording};
 
 use crate::AppState;
 use crate::auth::CurrentUser;
@@ -32,6 +37,7 @@ pub fn router() -> Router<Arc<AppState>> {
     Router::new()
         .route("/recordings", get(list))
         .route("/recordings/{name}/iaga2002", get(iaga2002))
+        .route("/recordings/{name}/imagcdf", get(imagcdf))
 }
 
 fn recordings_dir(state: &AppState) -> Result<&FsPath, ApiError> {
@@ -118,20 +124,98 @@ async fn iaga2002(
     query: Result<Query<ConvertQuery>, QueryRejection>,
 ) -> Result<impl IntoResponse, ApiError> {
     let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;
-    let cadence = match query.cadence.as_str() {
-        "1s" => Cadence::Second,
-        "1min" => Cadence::Minute,
-        other => {
-            return Err(ApiError::BadRequest(format!(
-                "cadence {other:?}: give 1s or 1min"
-            )));
-        }
-    };
+    let cadence = cadence_of(&query.cadence)?;
     let site = Site::coded(query.station.as_deref().unwrap_or("LEM"));
     let converted = convert_recording(&state, name, cadence, site).await?;
     let text = write_iaga(&converted.header, &converted.records)
         .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("writing IAGA-2002")))?;
     Ok(([(header::CONTENT_TYPE, "text/plain; charset=utf-8")], text))
+}
+
+fn cadence_of(text: &str) -> Result<Cadence, ApiError> {
+    match text {
+        "1s" => Ok(Cadence::Second),
+        "1min" => Ok(Cadence::Minute),
+        other => Err(ApiError::BadRequest(format!(
+            "cadence {other:?}: give 1s or 1min"
+        ))),
+    }
+}
+
+async fn imagcdf(
+    State(state): State<Arc<AppState>>,
+    _user: CurrentUser,
+    Path(name): Path<String>,
+    query: Result<Query<ConvertQuery>, QueryRejection>,
+) -> Result<impl IntoResponse, ApiError> {
+    let Query(query) = query.map_err(|err| ApiError::BadRequest(err.body_text()))?;
+    let cadence = cadence_of(&query.cadence)?;
+    // This server's observatory where it is known and `station` does not name another.
+    let station = query.station.as_deref();
+    let site = match state
+        .history
+        .observatory()
+        .filter(|o| station.is_none_or(|code| code == o.code))
+    {
+        Some(o) => Site {
+            source: Site::coded(&o.code).source,
+            station_code: o.code,
+            station_name: o.name,
+            latitude: o.latitude,
+            longitude: o.longitude,
+            elevation_m: o.elevation_m,
+        },
+        None => Site::coded(station.unwrap_or("LEM")),
+    };
+    let dir = recordings_dir(&state)?.to_path_buf();
+    let current = current_file(&state);
+    let (file_name, bytes) = tokio::task::spawn_blocking(move || {
+        let (day, bytes) = read_listed(&dir, current.as_deref(), &name)?;
+        let time_shift_s = DEFAULT_TIME_SHIFT.num_milliseconds() as f64 / 1000.0;
+        let bad = |e: String| ApiError::BadRequest(format!("{}: {e}", day.name));
+        let recording = TenHzRecording::read(&bytes, InputFormat::LemiBin, time_shift_s)
+            .map_err(|e| bad(e.to_string()))?;
+        let (cdf, _) = recording_to_imagcdf(&recording, cadence, &site, chrono::Utc::now())
+            .map_err(|e| bad(e.to_string()))?;
+        let bytes = cdf
+            .to_bytes()
+            .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("writing ImagCDF")))?;
+        Ok::<_, ApiError>((cdf.file_name, bytes))
+    })
+    .await
+    .map_err(|e| ApiError::Internal(e.into()))??;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "application/x-cdf".to_string()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{file_name}\""),
+            ),
+        ],
+        bytes,
+    ))
+}
+
+/// The bytes of the listed day `name` (whole records only, for the file being written); a
+/// name that is not listed is 404.
+fn read_listed(
+    dir: &FsPath,
+    current: Option<&str>,
+    name: &str,
+) -> Result<(RecordedDay, Vec<u8>), ApiError> {
+    let days = list_days(dir, current)
+        .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("listing the recordings")))?;
+    // Only a listed name becomes a path.
+    let Some(day) = days.into_iter().find(|d| d.name == name) else {
+        return Err(ApiError::NotFound(format!("no recording named {name:?}")));
+    };
+    let mut bytes = std::fs::read(dir.join(&day.name))
+        .map_err(|e| ApiError::Internal(anyhow::Error::new(e).context("reading a recording")))?;
+    if day.recording {
+        // The file being written may end inside a record: convert the whole ones.
+        whole_records(&mut bytes);
+    }
+    Ok((day, bytes))
 }
 
 /// The recorded day `name` converted at `cadence`: what the API serves and what a session's
@@ -146,20 +230,7 @@ pub(crate) async fn convert_recording(
     let dir = recordings_dir(state)?.to_path_buf();
     let current = current_file(state);
     tokio::task::spawn_blocking(move || -> Result<IagaFile, ApiError> {
-        let days = list_days(&dir, current.as_deref()).map_err(|e| {
-            ApiError::Internal(anyhow::Error::new(e).context("listing the recordings"))
-        })?;
-        // Only a listed name becomes a path.
-        let Some(day) = days.into_iter().find(|d| d.name == name) else {
-            return Err(ApiError::NotFound(format!("no recording named {name:?}")));
-        };
-        let mut bytes = std::fs::read(dir.join(&day.name)).map_err(|e| {
-            ApiError::Internal(anyhow::Error::new(e).context("reading a recording"))
-        })?;
-        if day.recording {
-            // The file being written may end inside a record: convert the whole ones.
-            whole_records(&mut bytes);
-        }
+        let (day, bytes) = read_listed(&dir, current.as_deref(), &name)?;
         let time_shift_s = DEFAULT_TIME_SHIFT.num_milliseconds() as f64 / 1000.0;
         let converted = lemibin_to_iaga(&bytes, cadence, time_shift_s, &site)
             .map_err(|e| ApiError::BadRequest(format!("{}: {e}", day.name)))?;
@@ -179,6 +250,9 @@ fn whole_records(bytes: &mut Vec<u8>) {
         bytes.truncate(header_len + records * RECORD_LEN);
     }
 }
+
+#[cfg(test)]
+mod imagcdf_tests;
 
 #[cfg(test)]
 mod tests {

@@ -34,7 +34,8 @@ pub enum Command {
     /// Decode a raw LEMI-025 capture or a LemiBin recording to JSON Lines (one line per sample,
     /// then one line of statistics).
     Decode(decode::DecodeArgs),
-    /// A LemiBin recording as an IAGA-2002 day file of filtered 1-second or 1-minute values.
+    /// A LemiBin recording, card file or 10 Hz text file as an IAGA-2002 or ImagCDF day file of
+    /// filtered 1-second or 1-minute values, or as a LemiBin recording.
     Convert(convert::ConvertArgs),
     /// Vendor .def coefficient files: show as JSON, write from JSON.
     Def(def::DefArgs),

@@ -6,16 +6,20 @@
 //! - [`checksum`]: candidate check-byte algorithms and the verification policy.
 //! - [`command`], [`answer`]: PC → instrument commands and their answers.
 //! - [`lemibin`]: MagPy's raw recording format.
+//! - [`card`], [`text`]: the instrument's own compact-flash files and the vendor program's
+//!   10 Hz text files.
 //! - [`bcd`], [`time`]: BCD bytes and the instrument clock.
 
 pub mod answer;
 pub mod bcd;
+pub mod card;
 pub mod checksum;
 pub mod command;
 pub mod frame;
 pub mod lemibin;
 pub mod sample;
 pub mod stream;
+pub mod text;
 pub mod time;
 
 #[cfg(test)]
