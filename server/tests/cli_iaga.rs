@@ -12,29 +12,17 @@ fn taratura(args: &[&str]) -> Output {
         .expect("run the taratura binary")
 }
 
-/// The real-file folder, or `None` (with a note) outside CI; under `CI=true` a missing
-/// folder fails the test.
-fn testdata() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(
+/// The real files, kept in the repository (`tests/fixtures/usgs/README.md`).
+fn testdata() -> PathBuf {
+    PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/testdata/iaga2002"
-    ));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("test data folder {} is missing (CI=true)", dir.display());
-    }
-    eprintln!(
-        "note: {} is missing; real-file CLI test not run",
-        dir.display()
-    );
-    None
+        "/../tests/fixtures/usgs"
+    ))
 }
 
 #[test]
 fn stats_of_a_real_boulder_day() {
-    let Some(dir) = testdata() else { return };
+    let dir = testdata();
     let path = dir.join("bou20141104vmin.min");
     let output = taratura(&["iaga", "stats", path.to_str().expect("UTF-8 path")]);
     assert!(
@@ -169,7 +157,7 @@ fn derived_candidate(reference: &std::path::Path, out: &std::path::Path, ratio: 
 
 #[test]
 fn compare_recovers_a_known_scale_error_on_a_real_day() {
-    let Some(dir) = testdata() else { return };
+    let dir = testdata();
     let reference = dir.join("bou20141104vmin.min");
     let tmp = tempfile::tempdir().expect("temp dir");
     let candidate = tmp.path().join("candidate.min");
@@ -272,7 +260,7 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
 
 #[test]
 fn compare_names_what_is_wrong() {
-    let Some(dir) = testdata() else { return };
+    let dir = testdata();
     let day4 = dir.join("bou20141104vmin.min");
     let day5 = dir.join("bou20141105vmin.min");
     let run = |args: &[&str]| {

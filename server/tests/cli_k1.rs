@@ -1,6 +1,6 @@
 //! Black-box tests of `taratura k1`: the real binary, JSON on stdout.
 
-mod cli_json;
+use crate::cli_json;
 
 use cli_json::{number, taratura};
 

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 use serde_json::Value;
-use taratura_server::storage::{DATABASE_FILE, SqliteStorage, Storage};
+use taratura_server::storage::{DATABASE_FILE, SqliteStorage, UserStore};
 
 /// Runs `taratura user <args> --data-dir <dir>`, feeding `stdin` if given.
 fn user(dir: &Path, args: &[&str], stdin: Option<&str>) -> Output {

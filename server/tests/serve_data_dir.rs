@@ -5,7 +5,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 
-use taratura_server::storage::{DATABASE_FILE, SqliteStorage, Storage};
+use taratura_server::storage::{DATABASE_FILE, SqliteStorage, UserStore};
 
 /// Starts the server, returns the stdout lines up to and including "taratura listening on",
 /// and stops it.

@@ -3,7 +3,7 @@
 //! steps, K2 written and checked), with the shared crate's math. The simulator is faithful
 //! enough when the calibration finds its truth.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

@@ -1,7 +1,7 @@
 //! The simulated LEMI-025 over `tokio::io::duplex`: frames, the command table, faults.
 //! Time is paused: the runtime jumps to the next frame instead of waiting for it.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

@@ -10,14 +10,19 @@ use taratura_shared::iaga::{IagaReader, iaga_stats, parse_iaga};
 fn load_inputs() -> Vec<Vec<u8>> {
     let dir = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/testdata/iaga2002"
+        "/../tests/fixtures/usgs"
     ));
     let mut files: Vec<Vec<u8>> = std::fs::read_dir(&dir)
         .map(|entries| {
             entries
                 .filter_map(Result::ok)
                 .map(|entry| entry.path())
-                .filter(|path| path.extension().is_some_and(|ext| ext == "min"))
+                // The seven 2014 days (the folder also holds a month and a 1-second file).
+                .filter(|path| {
+                    path.file_name()
+                        .and_then(|name| name.to_str())
+                        .is_some_and(|name| name.starts_with("bou2014") && name.ends_with(".min"))
+                })
                 .filter_map(|path| std::fs::read(path).ok())
                 .collect()
         })

@@ -6,19 +6,24 @@
 
 pub mod api;
 pub mod axis;
+pub mod cdf;
 pub mod coefficients;
 pub mod comparison;
 pub mod convert;
+pub mod convert_file;
 pub mod convert_lemibin;
 pub mod filter;
 pub mod iaga;
+pub mod imagcdf;
 pub mod lean_de;
 pub mod math;
 pub mod plot;
 pub mod procedure;
 pub mod protocol;
+pub mod publish;
 pub mod reference;
 pub mod settings;
+pub mod ten_hz;
 pub mod time_text;
 pub mod vector;
 

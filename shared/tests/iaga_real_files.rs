@@ -15,37 +15,23 @@ const FILES: [&str; 7] = [
     "bou20141107vmin.min",
 ];
 
-/// The test-data folder, or `None` (with a note) when it is missing outside CI. Under
-/// `CI=true` a missing folder fails the test instead of skipping it.
-fn testdata() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(
+/// The real files, kept in the repository (`tests/fixtures/usgs/README.md`).
+fn testdata() -> PathBuf {
+    PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/testdata/iaga2002"
-    ));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("test data folder {} is missing (CI=true)", dir.display());
-    }
-    eprintln!(
-        "note: {} is missing; real-file tests not run",
-        dir.display()
-    );
-    None
+        "/../tests/fixtures/usgs"
+    ))
 }
 
-fn read_all() -> Option<Vec<(&'static str, Vec<u8>)>> {
-    let dir = testdata()?;
-    Some(
-        FILES
-            .iter()
-            .map(|name| {
-                let bytes = std::fs::read(dir.join(name)).expect("readable test file");
-                (*name, bytes)
-            })
-            .collect(),
-    )
+fn read_all() -> Vec<(&'static str, Vec<u8>)> {
+    let dir = testdata();
+    FILES
+        .iter()
+        .map(|name| {
+            let bytes = std::fs::read(dir.join(name)).expect("readable test file");
+            (*name, bytes)
+        })
+        .collect()
 }
 
 /// The data lines of a file, found independently of the reader: lines starting with a digit.
@@ -59,7 +45,7 @@ fn data_lines(bytes: &[u8]) -> Vec<&str> {
 
 #[test]
 fn every_file_holds_one_record_per_minute_of_its_day() {
-    let Some(files) = read_all() else { return };
+    let files = read_all();
     for (name, bytes) in &files {
         let file = parse_iaga(bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(file.records.len(), 1440, "{name}");
@@ -91,7 +77,7 @@ fn every_file_holds_one_record_per_minute_of_its_day() {
 
 #[test]
 fn spot_checked_values() {
-    let Some(files) = read_all() else { return };
+    let files = read_all();
     // (file, minute of the day, H, D, Z, F) copied from the files' lines.
     let spots = [
         // 2014-11-01 00:00:00.000 305     20873.75     -9.99  47477.30  52397.33
@@ -119,7 +105,7 @@ fn spot_checked_values() {
 
 #[test]
 fn reading_then_writing_reproduces_each_file_byte_for_byte() {
-    let Some(files) = read_all() else { return };
+    let files = read_all();
     for (name, bytes) in &files {
         let file = parse_iaga(bytes).expect("valid file");
         let written = write_iaga(&file.header, &file.records).expect("writable");
@@ -131,7 +117,7 @@ fn reading_then_writing_reproduces_each_file_byte_for_byte() {
 
 #[test]
 fn stats_agree_with_an_independent_computation() {
-    let Some(files) = read_all() else { return };
+    let files = read_all();
     for (name, bytes) in &files {
         let stats = iaga_stats(bytes).expect("valid file");
         assert_eq!(stats.station.as_deref(), Some("BOU"));
@@ -184,7 +170,7 @@ fn stats_agree_with_an_independent_computation() {
 
 #[test]
 fn general_path_reads_the_same_records_as_the_fixed_layout_path() {
-    let Some(files) = read_all() else { return };
+    let files = read_all();
     for (name, bytes) in &files {
         let fixed = parse_iaga(bytes).expect("valid file");
         // Same file with every data line's fields separated by one tab and LF line ends:

@@ -8,7 +8,7 @@
 //! errors follow from the geometry and that noise alone, `(JᵀWJ)⁻¹` at the truth (noise-free
 //! pairs, so no Birge factor), and scale linearly with the noise.
 
-mod vector_support;
+use crate::vector_support;
 
 use taratura_shared::vector::{VectorFit, fit};
 use vector_support::{Draws, Noise, level_directions, pairs, truth};

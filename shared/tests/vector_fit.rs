@@ -1,6 +1,6 @@
 //! Known-truth tests of the scalar calibration: synthetic orientations from a known model.
 
-mod vector_support;
+use crate::vector_support;
 
 use taratura_shared::vector::{
     FitOptions, NoiseBasis, PARAMETERS, VectorError, VectorModel, VectorPair, cube_rotations, fit,

@@ -136,6 +136,21 @@ impl ApiClient {
         }
     }
 
+    /// Waits until `seconds` of the instrument's own clock have passed: that many more frames
+    /// (one a second of instrument time, at any simulator rate) instead of a wall-clock sleep
+    /// whose worth depends on the rate and on how busy the machine is. Panics after
+    /// `timeout` of wall time.
+    pub async fn wait_instrument_seconds(&self, seconds: u64, timeout: Duration) -> Value {
+        let frames = |s: &Value| s["counters"]["frames"].as_u64().unwrap_or(0);
+        let from = frames(&self.status().await);
+        self.wait_status(
+            timeout,
+            &format!("{seconds} s of instrument time ({from} frames before)"),
+            |s| frames(s) >= from + seconds,
+        )
+        .await
+    }
+
     /// Opens the live stream with this user's cookie.
     pub async fn live(&self) -> LiveClient {
         LiveClient::connect(&self.base_url, Some(&self.cookie), None)

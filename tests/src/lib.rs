@@ -7,6 +7,7 @@ pub mod client;
 pub mod magpy;
 pub mod pages;
 pub mod postgres;
+pub mod python;
 pub mod server;
 
 use std::path::PathBuf;

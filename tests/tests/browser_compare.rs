@@ -219,8 +219,10 @@ async fn a_recorded_day_is_converted_by_the_server_and_a_short_span_is_not_resol
             s["recording"] == true
         })
         .await;
-    // A few instrument minutes recorded.
-    tokio::time::sleep(Duration::from_secs(12)).await;
+    // Two instrument minutes recorded.
+    admin
+        .wait_instrument_seconds(120, Duration::from_secs(60))
+        .await;
     let (code, days) = admin.get("/api/recordings").await;
     assert_eq!(code, 200, "{days}");
     let name = days[0]["name"]

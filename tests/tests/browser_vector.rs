@@ -18,7 +18,7 @@ use taratura_tests::client::ApiClient;
 use taratura_tests::pages::{log_in, until};
 use taratura_tests::server::TaraturaServer;
 
-mod calibration_support;
+use crate::calibration_support;
 
 use calibration_support::truth_file;
 

@@ -52,9 +52,11 @@ async fn the_comparison_step_records_the_reports_of_recorded_days() {
     let id = op.id;
     let actions = format!("/api/calibrations/{id}/actions");
 
-    // A minute of the simulated day recorded, and its 1-second conversion as the reference,
+    // Over five minutes of the simulated day recorded, and its 1-second conversion as the reference,
     // its X scaled by 1.0005.
-    tokio::time::sleep(Duration::from_secs(8)).await;
+    admin
+        .wait_instrument_seconds(320, Duration::from_secs(60))
+        .await;
     let (_, days) = admin.get("/api/recordings").await;
     let recording = days[0]["name"]
         .as_str()

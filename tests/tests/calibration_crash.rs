@@ -4,7 +4,7 @@
 //! same tolerances. The simulated instrument and sensor mount keep their state across the
 //! crash, as real ones would.
 
-mod calibration_support;
+use crate::calibration_support;
 
 use std::time::Duration;
 
@@ -54,7 +54,9 @@ async fn crash_and_resume(
     let (code, answer) = op.send(action.clone()).await;
     assert_eq!(code, 202, "{action}: {answer}");
     // Inside the measurement (`kill_after_s` of instrument time after it started).
-    tokio::time::sleep(Duration::from_secs_f64(kill_after_s / RATE)).await;
+    admin
+        .wait_instrument_seconds(kill_after_s.round() as u64, Duration::from_secs(60))
+        .await;
     let during = op.view().await;
     assert!(
         !during["busy"].is_null(),

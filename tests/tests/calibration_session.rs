@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-mod calibration_support;
+use crate::calibration_support;
 
 use calibration_support::{
     check_against_truth, cpu_seconds, instrument_seconds, start_body, truth_file,

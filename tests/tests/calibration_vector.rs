@@ -11,7 +11,7 @@
 //! fields it would change, the certificate the nine parameters and the "not written" note,
 //! and nothing of it reaches the instrument.
 
-mod calibration_support;
+use crate::calibration_support;
 
 use std::time::{Duration, Instant};
 

@@ -39,10 +39,10 @@ async fn reference_readings_follow_the_truth_and_reach_every_browser() {
         "{live_reading:?}"
     );
 
-    // Stored: after a few wall seconds (minutes of virtual ones) the store keeps accepting
-    // readings although their times run ahead of the wall clock by more than it would accept
-    // from a real instrument (2 min): it judges them by the simulation's clock.
-    tokio::time::sleep(Duration::from_secs(4)).await;
+    // Stored: after 200 s of the simulation's clock (4 wall seconds at 50×) the store keeps
+    // accepting readings although their times run ahead of the wall clock by more than it
+    // would accept from a real instrument (2 min): it judges them by the simulation's clock.
+    admin.wait_instrument_seconds(200, WAIT).await;
     let (code, recent) = admin.get("/api/reference/recent?n=20").await;
     assert_eq!(code, 200, "{recent}");
     let readings = recent.as_array().expect("list");

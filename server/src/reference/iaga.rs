@@ -189,20 +189,11 @@ mod tests {
 
     #[test]
     fn a_real_usgs_file() {
-        let dir = concat!(
+        let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/testdata/iaga2002"
+            "/../tests/fixtures/usgs/bou20141101vmin.min"
         );
-        let path = std::path::Path::new(dir).join("bou20141101vmin.min");
-        let Ok(text) = std::fs::read(&path) else {
-            assert!(
-                std::env::var("CI").as_deref() != Ok("true"),
-                "{} is missing",
-                path.display()
-            );
-            eprintln!("skipping: {} not found", path.display());
-            return;
-        };
+        let text = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
         let got = readings_from_iaga(&text).expect("readings");
         assert_eq!(got.readings.len() + got.skipped, 1440);
         let first = &got.readings[0];

@@ -8,7 +8,7 @@
 //! Times are UT. `99999.00` marks a missing value, `88888.00` an element not recorded.
 
 mod error;
-mod number;
+pub(crate) mod number;
 mod reader;
 mod record;
 mod stats;

@@ -166,6 +166,12 @@ async fn main() -> anyhow::Result<()> {
             "link_bench: {clients:>3} client(s): latency pty→WebSocket p50 {p50:.2} ms, p99 {p99:.2} ms, max {max:.2} ms ({} samples)",
             all.len()
         );
+        // For scripts/bench/run: a frame must reach every client well within the frame period.
+        let goal_ms = 1000.0 / RATE_HZ;
+        println!(
+            "GOAL live fan-out p99, {clients} client(s)|{p99:.1} ms (p50 {p50:.1})|< {goal_ms:.0} ms (a frame)|{}",
+            if p99 < goal_ms { "met" } else { "NOT MET" }
+        );
         for (part, pick) in [
             (
                 "pty→decoded",

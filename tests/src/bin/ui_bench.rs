@@ -65,6 +65,12 @@ async fn bundle_sizes(server: &TaraturaServer) -> anyhow::Result<()> {
     }
     println!("== bundle ==");
     println!("{name}: {on_disk} bytes in dist/ (release, after wasm-opt -Oz)");
+    goal(
+        "front end .wasm (release, after wasm-opt)",
+        format!("{on_disk} bytes"),
+        "≤ 1 500 000 bytes",
+        on_disk <= 1_500_000,
+    );
     for (asked, got, bytes) in served {
         println!(
             "  served for Accept-Encoding {asked:<8}: {bytes:>8} bytes ({got}, {:.1} % of the file)",
@@ -109,6 +115,13 @@ async fn first_render(server: &TaraturaServer) -> anyhow::Result<()> {
         browser.check(|_| async { Ok(()) }).await;
     }
     println!("  first contentful paint: {}", summary(&mut fcp));
+    let fcp_median = median(&fcp);
+    goal(
+        "first contentful paint, cold (median)",
+        format!("{fcp_median:.0} ms"),
+        "< 1000 ms",
+        fcp_median < 1000.0,
+    );
     println!(
         "  app mounted (performance mark): {}",
         summary(&mut mounted)
@@ -149,6 +162,15 @@ async fn redraws(server: &TaraturaServer) -> anyhow::Result<()> {
             "     cold redraw (after a span change: every column decimated, then drawn): {}",
             summary(&mut cold)
         );
+        for (case, values) in [("steady", &steady), ("cold", &cold)] {
+            let max = values.last().copied().unwrap_or(f64::NAN);
+            goal(
+                &format!("live plots' redraw, {hours} h held, {case} (max)"),
+                format!("{max:.1} ms (median {:.1})", median(values)),
+                "< 16 ms (a frame)",
+                max < 16.0,
+            );
+        }
         println!(
             "     of which the full decimation of the span: {}",
             summary(&mut decimate)
@@ -180,6 +202,22 @@ fn numbers(value: &Value) -> Vec<f64> {
         .as_array()
         .map(|a| a.iter().filter_map(Value::as_f64).collect())
         .unwrap_or_default()
+}
+
+/// One line for scripts/bench/run's table: a figure beside its goal.
+fn goal(name: &str, measured: String, goal: &str, met: bool) {
+    println!(
+        "GOAL {name}|{measured}|{goal}|{}",
+        if met { "met" } else { "NOT MET" }
+    );
+}
+
+/// The median of values sorted by [`summary`].
+fn median(sorted: &[f64]) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[(sorted.len() - 1) / 2]
 }
 
 /// `median 3.1 ms, p95 4.0 ms, max 5.2 ms (n = 40)`
