@@ -25,6 +25,9 @@ pub enum ApiError {
     /// The request clashes with the current state (e.g. someone else holds control): 409.
     #[error("{0}")]
     Conflict(String),
+    /// A request body over its route's limit: 413.
+    #[error("{0}")]
+    PayloadTooLarge(String),
     /// Nothing to talk to (no instrument configured, the link is down): 503.
     #[error("{0}")]
     Unavailable(String),
@@ -46,6 +49,7 @@ impl IntoResponse for ApiError {
             ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
             ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
+            ApiError::PayloadTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::Instrument(_) => StatusCode::BAD_GATEWAY,
             ApiError::TooManyRequests { retry_after_s, .. } => {
@@ -66,6 +70,12 @@ impl IntoResponse for ApiError {
 /// with axum's explanation (it names the missing field, the line and column...).
 impl From<JsonRejection> for ApiError {
     fn from(rejection: JsonRejection) -> Self {
+        if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            return ApiError::PayloadTooLarge(format!(
+                "request body too large for this route: {}",
+                rejection.body_text()
+            ));
+        }
         ApiError::BadRequest(format!("invalid request body: {}", rejection.body_text()))
     }
 }

@@ -9,6 +9,7 @@ pub mod calibration;
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod guard;
 pub mod history;
 pub mod instrument;
 pub mod live;

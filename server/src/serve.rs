@@ -18,7 +18,7 @@ use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_se
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::connect::DatabaseUrl;
 use crate::storage::{DATABASE_FILE, HistoryStore, Storage};
-use crate::{AppState, app, bridge};
+use crate::{AppState, bridge};
 
 /// The simulator's saved world, in `<data-dir>/simulator/`.
 pub const SIMULATOR_STATE_FILE: &str = "state.json";
@@ -48,9 +48,11 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             args.listen
         );
     }
+    raise_open_file_limit();
     let storage = open_storage(&args).await?;
     let mut state = AppState::build(args.ui_dir.clone(), storage);
     state.allowed_origins = args.allowed_origins.clone();
+    state.https = tls.is_some();
     if let (Some(url), Some(token_file)) = (&args.archive_url, &args.archive_token_file) {
         let link = crate::archive::ArchiveLink::new(url, token_file, args.archive_ca.as_deref())?;
         tracing::info!(archive = %link.url, "pushing the history to the archive");
@@ -124,7 +126,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
     }
     spawn_control_watch(state.clone());
     crate::archive::outbox::spawn(state.clone());
-    let mut router = app(state.clone());
+    let mut router = crate::app::routes(state.clone());
     if args.archive {
         tracing::info!("this server is an archive: observatories push at /api/archive/items");
         router = router.nest(
@@ -135,11 +137,12 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
     if let Some(extra) = router_extra {
         // Looking at the simulation needs a login; moving the virtual sensor is the operator's.
         let guarded = extra.layer(axum::middleware::from_fn_with_state(
-            state,
+            state.clone(),
             simulator_access,
         ));
         router = router.nest("/api/simulator", guarded);
     }
+    let router = crate::app::with_guards(router, state);
 
     let listener = tokio::net::TcpListener::bind(args.listen)
         .await
@@ -191,6 +194,23 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         sim.shutdown().await;
     }
     served
+}
+
+/// Every connection holds a file descriptor, idle or slow ones too: with the soft limit of many
+/// systems (1 024) a thousand idle browsers would leave none for the recording's next day file
+/// or the database. The soft limit is raised to the hard one, which needs no privilege.
+fn raise_open_file_limit() {
+    use nix::sys::resource::{Resource, getrlimit, setrlimit};
+    match getrlimit(Resource::RLIMIT_NOFILE) {
+        Ok((soft, hard)) if soft < hard => match setrlimit(Resource::RLIMIT_NOFILE, hard, hard) {
+            Ok(()) => tracing::debug!(from = soft, to = hard, "open-file limit raised"),
+            Err(err) => {
+                tracing::warn!(soft, hard, error = %err, "cannot raise the open-file limit")
+            }
+        },
+        Ok(_) => {}
+        Err(err) => tracing::warn!(error = %err, "cannot read the open-file limit"),
+    }
 }
 
 async fn simulator_access(

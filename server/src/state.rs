@@ -27,7 +27,8 @@ pub struct AppState {
     pub control: ControlLock,
     /// The live stream to the browsers.
     pub live: LiveHub,
-    /// Origins besides the server's own that may open the live WebSocket (e.g. `trunk serve`).
+    /// Origins besides the server's own whose pages may open the live WebSocket and send
+    /// state-changing requests (e.g. `trunk serve`; see `guard`).
     pub allowed_origins: Vec<String>,
     /// Total-field readings of the reference magnetometer (serial, uploaded, typed in).
     pub reference: Arc<ReferenceStore>,
@@ -49,6 +50,8 @@ pub struct AppState {
     pub history: crate::history::History,
     /// The shared archive this server pushes its history to, if any.
     pub archive: Option<crate::archive::ArchiveLink>,
+    /// Served over TLS: the session cookie is then marked `Secure`.
+    pub https: bool,
 }
 
 impl AppState {
@@ -74,6 +77,7 @@ impl AppState {
             calibrations: Default::default(),
             history: Default::default(),
             archive: None,
+            https: false,
         }
     }
 

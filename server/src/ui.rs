@@ -165,6 +165,14 @@ async fn file_response(state: &AppState, path: &str, codings: &[Coding]) -> Opti
         }
     };
     let mime = mime_for(path);
+    // A page's policy allows the inline scripts it has (Trunk's loader), read from the very
+    // bytes sent; `guard::security_headers` gives everything else a policy allowing nothing.
+    let policy = if mime.starts_with("text/html") {
+        let page = String::from_utf8_lossy(&body);
+        HeaderValue::from_str(&crate::guard::headers::bundle_page_policy(&page)).ok()
+    } else {
+        None
+    };
     let variant = if compressible(path) {
         let name = hex(&sha256);
         codings.iter().find_map(|coding| {
@@ -192,6 +200,9 @@ async fn file_response(state: &AppState, path: &str, codings: &[Coding]) -> Opti
         None => body.into_response(),
     };
     let headers = response.headers_mut();
+    if let Some(policy) = policy {
+        headers.insert(header::CONTENT_SECURITY_POLICY, policy);
+    }
     headers.insert(header::CONTENT_TYPE, HeaderValue::from_str(&mime).ok()?);
     headers.insert(header::CACHE_CONTROL, HeaderValue::from_static(cache));
     if compressible(path) {

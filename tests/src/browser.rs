@@ -99,7 +99,24 @@ impl Browser {
         F: FnOnce(Client) -> Fut,
         Fut: Future<Output = anyhow::Result<()>>,
     {
-        let outcome = body(self.client.clone()).await;
+        let mut outcome = body(self.client.clone()).await;
+        // Every page the test saw ran under the server's Content-Security-Policy: anything it
+        // refused (an inline style the page sets, a script) is a failure, even where the page
+        // looked right.
+        if outcome.is_ok()
+            && let Ok(console) = self.console_log().await
+        {
+            let refused: Vec<&str> = console
+                .lines()
+                .filter(|line| line.contains("Content Security Policy"))
+                .collect();
+            if !refused.is_empty() {
+                outcome = Err(anyhow::anyhow!(
+                    "the page broke its Content-Security-Policy:\n{}",
+                    refused.join("\n")
+                ));
+            }
+        }
         // TARATURA_SCREENSHOTS=1 keeps a picture of passing tests too, to look at the pages.
         if outcome.is_ok()
             && std::env::var_os("TARATURA_SCREENSHOTS").is_some()

@@ -19,6 +19,7 @@ mod browser_shell;
 mod browser_vector;
 mod calibration_comparison;
 mod calibration_crash;
+mod calibration_idle_clients;
 mod calibration_refusals;
 mod calibration_session;
 mod calibration_vector;

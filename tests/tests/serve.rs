@@ -65,6 +65,62 @@ async fn the_release_binary_serves_the_embedded_front_end() {
     assert!(served >= 2, "{served} catalogue files served");
 }
 
+/// What a hostile page could use is closed: the app's page allows exactly its own inline loader
+/// (by hash) and the wasm, nothing inline beyond it, no framing; and a state-changing request
+/// sent from another site's page is refused by the running server.
+#[tokio::test]
+async fn the_page_has_a_strict_policy_and_foreign_pages_cannot_write() {
+    use base64::Engine as _;
+    use sha2::Digest as _;
+
+    let server = TaraturaServer::start(&[]).await;
+    let response = reqwest::get(server.url("/")).await.expect("GET /");
+    let headers = response.headers().clone();
+    let page = response.text().await.expect("body");
+    let policy = headers["content-security-policy"]
+        .to_str()
+        .expect("ascii policy")
+        .to_string();
+    assert_eq!(headers["x-content-type-options"], "nosniff");
+    assert!(policy.contains("frame-ancestors 'none'"), "{policy}");
+    assert!(policy.contains("'wasm-unsafe-eval'"), "{policy}");
+    let script_src = policy
+        .split(';')
+        .map(str::trim)
+        .find(|d| d.starts_with("script-src "))
+        .unwrap_or_else(|| panic!("no script-src in {policy}"));
+    assert!(!script_src.contains("'unsafe-inline'"), "{policy}");
+    assert!(!policy.contains("'unsafe-eval'"), "{policy}");
+    // Trunk's loader: the one inline module script of the page.
+    let inline: Vec<&str> = page
+        .split("<script")
+        .skip(1)
+        .filter(|tag| !tag[..tag.find('>').unwrap_or(0)].contains("src="))
+        .filter_map(|tag| {
+            let body = &tag[tag.find('>')? + 1..];
+            Some(&body[..body.find("</script>")?])
+        })
+        .collect();
+    assert_eq!(inline.len(), 1, "inline scripts: {inline:?}");
+    let hash = base64::engine::general_purpose::STANDARD.encode(sha2::Sha256::digest(inline[0]));
+    assert!(
+        policy.contains(&format!("'sha256-{hash}'")),
+        "the policy {policy} does not name the loader's hash {hash}"
+    );
+
+    let refused = reqwest::Client::new()
+        .post(server.url("/api/login"))
+        .header("origin", "http://evil.example")
+        .json(&serde_json::json!({"name": "admin", "password": "whatever-it-is"}))
+        .send()
+        .await
+        .expect("POST /api/login");
+    assert_eq!(refused.status(), 403);
+    let body: serde_json::Value = refused.json().await.expect("an error body");
+    let words = body["error"].as_str().unwrap_or_default();
+    assert!(words.contains("http://evil.example"), "{body}");
+}
+
 #[test]
 fn a_bad_listen_address_is_a_one_line_error() {
     let out = std::process::Command::new(taratura_bin())

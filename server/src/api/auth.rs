@@ -77,7 +77,7 @@ async fn login(
         .storage
         .create_session(&user.name, SESSION_LIFETIME)
         .await?;
-    let cookie = set_session_cookie(&token, SESSION_LIFETIME)
+    let cookie = set_session_cookie(&token, SESSION_LIFETIME, state.https)
         .ok_or_else(|| anyhow!("a session token is not a valid header value"))?;
     tracing::info!(user = %user.name, role = user.role.as_str(), "logged in");
     Ok(([(header::SET_COOKIE, cookie)], Json(user)).into_response())

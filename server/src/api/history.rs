@@ -23,6 +23,7 @@ use std::sync::Arc;
 
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
+use axum::http::header;
 use axum::response::Html;
 use axum::routing::get;
 use axum::{Json, Router};
@@ -232,7 +233,7 @@ async fn archived_certificate(
     State(state): State<Arc<AppState>>,
     _user: CurrentUser,
     Path(uuid): Path<String>,
-) -> Result<Html<String>, ApiError> {
+) -> Result<Certificate, ApiError> {
     let kept = crate::archive::sessions::find(&state, &uuid).await?;
     certificate_of(&state, kept.id(), &kept.record()?).await
 }
@@ -268,7 +269,7 @@ async fn certificate(
     State(state): State<Arc<AppState>>,
     _user: CurrentUser,
     Path(id): Path<i64>,
-) -> Result<Html<String>, ApiError> {
+) -> Result<Certificate, ApiError> {
     let (record, _) = stored_session(&state, id).await?;
     certificate_of(&state, id, &record).await
 }
@@ -279,19 +280,24 @@ async fn certificate_of(
     state: &AppState,
     id: i64,
     record: &CalibrationRecord,
-) -> Result<Html<String>, ApiError> {
+) -> Result<Certificate, ApiError> {
     let observatories = state.storage.list_observatories().await?;
     let observatory = record
         .observatory
         .as_ref()
         .and_then(|code| observatories.iter().find(|o| &o.code == code));
-    Ok(Html(crate::history::certificate::render(
-        id,
-        record,
-        observatory,
-        Utc::now(),
-    )))
+    let page = crate::history::certificate::render(id, record, observatory, Utc::now());
+    Ok((
+        [(
+            header::CONTENT_SECURITY_POLICY,
+            crate::history::certificate::content_security_policy(),
+        )],
+        Html(page),
+    ))
 }
+
+/// A certificate page with its own Content-Security-Policy (its inline style, by hash).
+type Certificate = ([(header::HeaderName, String); 1], Html<String>);
 
 async fn observatory(
     State(state): State<Arc<AppState>>,

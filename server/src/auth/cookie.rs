@@ -7,12 +7,15 @@ use chrono::TimeDelta;
 pub const SESSION_COOKIE: &str = "taratura_session";
 
 /// `Set-Cookie` value that stores `token` in the browser for `lifetime`. HttpOnly (page
-/// scripts cannot read it), SameSite=Strict (other sites cannot send commands with it), no
-/// `Secure`: observatory servers are usually plain HTTP on the LAN.
-pub fn set_session_cookie(token: &str, lifetime: TimeDelta) -> Option<HeaderValue> {
+/// scripts cannot read it), SameSite=Strict (other sites cannot send commands with it), and
+/// `Secure` when the server speaks TLS (`https`): the browser then never sends it in clear.
+/// Plain HTTP, the usual observatory LAN, cannot have `Secure` (the browser would drop the
+/// cookie).
+pub fn set_session_cookie(token: &str, lifetime: TimeDelta, https: bool) -> Option<HeaderValue> {
     let max_age = lifetime.num_seconds().max(0);
+    let secure = if https { "; Secure" } else { "" };
     HeaderValue::from_str(&format!(
-        "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/; Max-Age={max_age}"
+        "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/; Max-Age={max_age}{secure}"
     ))
     .ok()
 }
@@ -52,12 +55,17 @@ mod tests {
 
     #[test]
     fn the_set_cookie_has_the_protective_attributes() {
-        let value = set_session_cookie("abc123", TimeDelta::days(7)).expect("value");
+        let value = set_session_cookie("abc123", TimeDelta::days(7), false).expect("value");
         assert_eq!(
             value.to_str().expect("ascii"),
             "taratura_session=abc123; HttpOnly; SameSite=Strict; Path=/; Max-Age=604800"
         );
-        assert!(set_session_cookie("bad\ntoken", TimeDelta::days(1)).is_none());
+        let value = set_session_cookie("abc123", TimeDelta::days(7), true).expect("value");
+        assert_eq!(
+            value.to_str().expect("ascii"),
+            "taratura_session=abc123; HttpOnly; SameSite=Strict; Path=/; Max-Age=604800; Secure"
+        );
+        assert!(set_session_cookie("bad\ntoken", TimeDelta::days(1), false).is_none());
         assert!(
             clear_session_cookie()
                 .to_str()

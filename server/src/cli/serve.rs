@@ -54,8 +54,9 @@ pub struct ServeArgs {
     /// Do not record the raw stream as LemiBin files.
     #[arg(long)]
     pub no_record: bool,
-    /// Another origin allowed to open the live WebSocket (e.g. `http://127.0.0.1:8080` for
-    /// `trunk serve`); repeatable.
+    /// Another origin whose pages may act on this server with the user's cookie — open the
+    /// live WebSocket and send requests that change something — e.g. `http://127.0.0.1:8080`
+    /// for `trunk serve`; repeatable. Any other foreign origin is refused.
     #[arg(long = "allow-origin")]
     pub allowed_origins: Vec<String>,
     /// IAGA code of the observatory this server is at (e.g. `LAQ`): recorded with every

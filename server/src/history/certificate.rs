@@ -19,6 +19,12 @@ use crate::storage::CalibrationRecord;
 
 const STYLE: &str = include_str!("certificate.css");
 
+/// The certificate's Content-Security-Policy: its one inline style, nothing else inline, no
+/// script at all (it is printed and archived, not run).
+pub fn content_security_policy() -> String {
+    crate::guard::headers::static_page_policy(&[STYLE])
+}
+
 /// The certificate of session `id` as an HTML document.
 pub fn render(
     id: i64,
@@ -433,5 +439,21 @@ mod tests {
             .collect();
         assert!(rows.windows(2).all(|w| w[0] < w[1]), "in .def order");
         assert!(!html.contains("class=\"changed\""));
+    }
+
+    #[test]
+    fn the_policy_allows_the_certificates_own_style_and_no_script() {
+        use base64::Engine as _;
+        use sha2::Digest as _;
+
+        let policy = content_security_policy();
+        let hash = base64::engine::general_purpose::STANDARD.encode(sha2::Sha256::digest(STYLE));
+        assert!(
+            policy.contains(&format!("style-src 'sha256-{hash}'")),
+            "{policy}"
+        );
+        assert!(policy.starts_with("default-src 'none'"), "{policy}");
+        assert!(!policy.contains("script-src"), "{policy}");
+        assert!(!policy.contains("unsafe"), "{policy}");
     }
 }

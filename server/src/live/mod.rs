@@ -6,9 +6,8 @@
 //! and the other clients never wait for it.
 
 mod hub;
-mod origin;
 mod ws;
 
+pub use crate::guard::origin_allowed;
 pub use hub::LiveHub;
-pub use origin::origin_allowed;
 pub use ws::{forward, router};

@@ -1,10 +1,11 @@
-//! Cross-site WebSocket hijacking protection: a browser on another site must not open our live
-//! stream with the operator's cookie. Browsers always send `Origin` on a WebSocket upgrade.
+//! Which origins may act on this server with a browser's cookie: the server's own (the `Origin`
+//! names the `Host` the request was sent to), the ones `--allow-origin` adds, and clients that
+//! are not browsers (no `Origin` at all: the command line, a script, another observatory's push).
 
 use axum::http::HeaderMap;
 use axum::http::header::{HOST, ORIGIN};
 
-/// True when the upgrade request carries no `Origin` (a non-browser client such as a script)
+/// True when the request carries no `Origin` (a non-browser client such as a script)
 /// or an `Origin` whose host and port are this server's `Host`, or one of `extra_allowed`
 /// (full origins like `http://observatory-pc:8080`, e.g. a development server).
 pub fn origin_allowed(headers: &HeaderMap, extra_allowed: &[String]) -> bool {
