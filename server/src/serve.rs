@@ -14,7 +14,9 @@ use crate::auth::{
 use crate::cli::serve::ServeArgs;
 use crate::instrument::{SerialConfig, spawn_serial};
 use crate::recording::{LemiBinRecorder, RecordableFrame, spawn_recorder};
-use crate::reference::{ReferenceSerialConfig, ReferenceStore, spawn_reference_serial};
+use crate::reference::{
+    ReferenceJournal, ReferenceSerialConfig, ReferenceStore, spawn_reference_serial,
+};
 use crate::simulator::{self, SimConfig, SimulatorHandle, Truth, control_router};
 use crate::storage::connect::DatabaseUrl;
 use crate::storage::{DATABASE_FILE, HistoryStore, Storage};
@@ -62,6 +64,7 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
     let mut router_extra = None;
     // Kept alive for as long as the server runs: dropping it stops the simulation.
     let mut sim_handle = None;
+    let mut reference = ReferenceStore::default();
     let (lemi_port, reference_port) = if args.simulate {
         let sim = start_simulator(&args).await?;
         let lemi = sim.lemi_pty_path().display().to_string();
@@ -72,15 +75,36 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
         // The simulated instruments live on the simulation's clock, which at a rate above 1
         // runs ahead of the wall clock: judge their readings' "future" by it.
         let clock = sim.clock();
-        state.reference = Arc::new(
-            ReferenceStore::default()
-                .with_clock(Arc::new(move || simulator::clock::utc_of(clock.now_s()))),
-        );
+        reference = reference.with_clock(Arc::new(move || simulator::clock::utc_of(clock.now_s())));
         sim_handle = Some(sim);
         (Some(lemi), Some(gsm))
     } else {
         (args.port.clone(), args.reference_port.clone())
     };
+
+    let journal_dir = args.data_dir.join("reference");
+    let journal = ReferenceJournal::open(&journal_dir).with_context(|| {
+        format!(
+            "cannot keep the reference readings in {}",
+            journal_dir.display()
+        )
+    })?;
+    let (reference, restored) = reference.with_journal(journal).with_context(|| {
+        format!(
+            "reading the reference readings in {}",
+            journal_dir.display()
+        )
+    })?;
+    for line in &restored.skipped {
+        tracing::warn!(%line, "a reference journal line was not a reading (cut by a crash?)");
+    }
+    if !restored.readings.is_empty() {
+        tracing::info!(
+            readings = restored.readings.len(),
+            "reference readings restored from the journal"
+        );
+    }
+    state.reference = Arc::new(reference);
 
     if let Some(port) = &lemi_port {
         let mut config = SerialConfig::new(port.clone());

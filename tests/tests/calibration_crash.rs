@@ -131,6 +131,38 @@ async fn crash_and_resume(
     assert_eq!(view["status"], "done", "{view}");
     let figures = check_against_truth(&admin, &view).await;
     eprintln!("{what}, after kill -9 and restart:\n{figures}");
+    reference_windows_are_whole(&admin, id).await;
+}
+
+/// Every reference F window the session averaged covers its interval: its first and last
+/// readings within a tenth of its length of the interval's ends, and at least half of the
+/// simulated GSM-90's reading a second in between (a loaded machine may make it skip some) —
+/// not only the readings that came after the restart.
+async fn reference_windows_are_whole(admin: &taratura_tests::client::ApiClient, id: i64) {
+    let (code, export) = admin.get(&format!("/api/calibrations/{id}/export")).await;
+    assert_eq!(code, 200, "{export}");
+    for axis in ["x", "y", "z"] {
+        let reference = &export["record"]["procedure"]["k1"][axis]["reference"];
+        for p in 0..2 {
+            let window = &reference["windows"][p];
+            let interval = &reference["intervals"][p];
+            let time = |v: &Value| -> chrono::DateTime<chrono::Utc> {
+                v.as_str()
+                    .and_then(|t| t.parse().ok())
+                    .unwrap_or_else(|| panic!("a time in {reference}"))
+            };
+            let (start, end) = (time(&interval[0]), time(&interval[1]));
+            let (first, last) = (time(&window["first"]), time(&window["last"]));
+            let length = (end - start).as_seconds_f64();
+            let count = window["count"].as_u64().unwrap_or(0) as f64;
+            let words = format!(
+                "{axis} window {p}: {count} readings from {first} to {last} in {start} – {end}"
+            );
+            assert!((first - start).as_seconds_f64() <= 0.1 * length, "{words}");
+            assert!((end - last).as_seconds_f64() <= 0.1 * length, "{words}");
+            assert!(count >= 0.5 * length, "{words}");
+        }
+    }
 }
 
 #[tokio::test]
@@ -141,6 +173,25 @@ async fn kill_9_in_the_middle_of_part_1_resumes_and_completes() {
         json!({"action": "record"}),
         40.0,
         "part 1 reading window of X",
+    )
+    .await;
+}
+
+/// The case of issue 20: killed in the second position of an axis, minutes after the first
+/// was recorded. The reference readings around the first position must survive the crash (the
+/// journal), or the axis' K1 would be computed from a window of the readings after it.
+#[tokio::test]
+async fn kill_9_between_an_axis_positions_keeps_its_reference_windows() {
+    crash_and_resume(
+        |view| {
+            step_tag(view) == "null"
+                && step_axis(view).as_deref() == Some("z")
+                && view["step"]["id"]["position"] == "antiparallel"
+        },
+        3,
+        json!({"action": "record"}),
+        40.0,
+        "part 1 reading window of Z antiparallel",
     )
     .await;
 }

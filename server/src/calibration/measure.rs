@@ -8,6 +8,7 @@ use chrono::{DateTime, TimeDelta, Utc};
 use serde_json::json;
 use taratura_shared::Axis;
 use taratura_shared::math::K2DriftWindows;
+use taratura_shared::math::coverage::coverage;
 use taratura_shared::math::null::one_step_null;
 use taratura_shared::math::window::{Sample, WindowStats};
 use taratura_shared::procedure::{Confirmation, Event, Position, StepId};
@@ -321,11 +322,59 @@ async fn reference_field(
     )
     .await?;
     let samples: Vec<Sample> = session.state.reference.samples(from, until);
+    // A window with a hole (the reference link was down, the readings before a restart were
+    // not kept) is not averaged into F: the position is measured again, and the session says
+    // why.
+    for (position, record) in Position::BOTH.into_iter().zip([parallel, antiparallel]) {
+        let (start, end) = (record.time - half, record.time + half);
+        let covered = coverage(&samples, &samples, start, end);
+        if covered.complete() {
+            continue;
+        }
+        let now = instrument_now(session);
+        session
+            .apply(
+                user,
+                now,
+                Event::Remeasure {
+                    step: StepId::Null { axis, position },
+                },
+                None,
+                |_| {},
+            )
+            .await
+            .map_err(refusal)?;
+        session
+            .note(
+                user,
+                now,
+                format!(
+                    "the reference F window of {axis} {position} ({} – {} UT) has no reading for \
+                     {:.0} s from {} UT (at most {:.0} s may be missing): the reference link was \
+                     down or its readings were lost; {axis} {position} is measured again — mount \
+                     the sensor as the step asks",
+                    time_of_day(start),
+                    time_of_day(end),
+                    covered.longest_gap_s,
+                    time_of_day(covered.gap_start),
+                    covered.allowed_gap_s,
+                    position = position.name(),
+                ),
+                |_| {},
+            )
+            .await?;
+        return Ok(());
+    }
     session
         .apply(user, until, Event::ReferenceF { samples }, None, |_| {})
         .await
         .map_err(refusal)?;
     Ok(())
+}
+
+/// `HH:MM:SS` of a UT time, for the session's notes.
+fn time_of_day(time: DateTime<Utc>) -> String {
+    time.format("%H:%M:%S").to_string()
 }
 
 async fn k2_baseline(

@@ -6,12 +6,14 @@
 //! [`ReferenceStore`].
 
 pub mod iaga;
+pub mod journal;
 pub mod line_codec;
 pub mod manual;
 pub mod serial;
 pub mod store;
 
 pub use iaga::{IagaReference, IagaReferenceError, readings_from_iaga};
+pub use journal::ReferenceJournal;
 pub use manual::{ManualReadingError, manual_reading};
 pub use serial::{
     ReferenceSerialConfig, ReferenceSerialHandle, ReferenceSerialStats, reading_from_line,

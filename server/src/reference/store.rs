@@ -3,6 +3,7 @@
 
 use std::collections::VecDeque;
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use chrono::{DateTime, TimeDelta, Utc};
@@ -10,6 +11,8 @@ use taratura_shared::api::ReferenceReading;
 use taratura_shared::math::MathError;
 use taratura_shared::math::window::{Sample, WindowStats, reference_window};
 use tokio::sync::broadcast;
+
+use super::journal::{ReferenceJournal, Restored};
 
 /// How long readings are kept, counted back from the newest one.
 pub const DEFAULT_RETENTION: TimeDelta = TimeDelta::hours(48);
@@ -37,6 +40,10 @@ pub struct ReferenceStore {
     live: broadcast::Sender<ReferenceReading>,
     /// What "now" is for the readings: the wall clock, or the simulation's virtual clock.
     clock: Clock,
+    /// Where live readings are written as they arrive, when the server has a data folder.
+    journal: Mutex<Option<ReferenceJournal>>,
+    /// The journal's last write failed (said once, not at every reading).
+    journal_failing: AtomicBool,
 }
 
 /// A source of the current time.
@@ -87,6 +94,45 @@ impl ReferenceStore {
             max_readings: max_readings.max(1),
             live: broadcast::channel(BROADCAST_CAPACITY).0,
             clock: Arc::new(Utc::now),
+            journal: Mutex::new(None),
+            journal_failing: AtomicBool::new(false),
+        }
+    }
+
+    /// The same store writing every live reading to `journal`, with the readings the journal
+    /// already holds from the retention before the clock put back first (a restart after a
+    /// crash). Returns the lines that could not be read back, to be reported.
+    pub fn with_journal(self, journal: ReferenceJournal) -> std::io::Result<(Self, Restored)> {
+        let since = (self.clock)() - self.retention;
+        let restored = journal.restore(since)?;
+        if let Err(refused) = self.extend(restored.readings.iter().cloned()) {
+            // A journal from a clock that has since gone back (a simulation started afresh):
+            // its readings are not this instrument's time, and are not put back.
+            tracing::warn!(error = %refused, "the reference journal's readings were not restored");
+        }
+        *self.journal.lock().unwrap_or_else(PoisonError::into_inner) = Some(journal);
+        Ok((self, restored))
+    }
+
+    /// Writes a live reading to the journal, if there is one; a failure is logged (once until
+    /// it works again) and loses nothing in memory.
+    fn journal(&self, reading: &ReferenceReading) {
+        let mut journal = self.journal.lock().unwrap_or_else(PoisonError::into_inner);
+        let Some(journal) = journal.as_mut() else {
+            return;
+        };
+        match journal.append(reading, self.retention) {
+            Ok(()) => {
+                if self.journal_failing.swap(false, Ordering::Relaxed) {
+                    tracing::info!("the reference journal is written again");
+                }
+            }
+            Err(err) => {
+                if !self.journal_failing.swap(true, Ordering::Relaxed) {
+                    tracing::error!(error = %err, "cannot write the reference journal: a crash now \
+                        would lose the reference readings since");
+                }
+            }
         }
     }
 
@@ -143,6 +189,7 @@ impl ReferenceStore {
                 oldest: oldest.unwrap_or(reading.time),
             });
         }
+        self.journal(&reading);
         // No subscriber is not an error: nobody is watching.
         let _ = self.live.send(reading);
         Ok(())

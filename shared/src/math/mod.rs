@@ -4,6 +4,7 @@
 //! the one-step null, [`window`] reading and reference-field windows, [`k2`] the ADC slope
 //! transferred from K1, [`drift`] the drift correction of a K measurement.
 
+pub mod coverage;
 pub mod drift;
 pub mod k1;
 pub mod k2;
