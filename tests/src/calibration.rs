@@ -22,6 +22,8 @@ pub struct Operator<'a> {
     pub id: i64,
     /// Actions sent, in order (for the closing figures and for failures).
     pub log: Vec<String>,
+    /// Presses of Null each null step took before its record was accepted, in order.
+    pub null_presses: Vec<usize>,
     /// The site's declination (degrees), read from the simulator's truth when first needed.
     declination_deg: Option<f64>,
 }
@@ -66,6 +68,7 @@ impl<'a> Operator<'a> {
                 api,
                 id,
                 log: Vec::new(),
+                null_presses: Vec::new(),
                 declination_deg: None,
             },
             view,
@@ -78,6 +81,7 @@ impl<'a> Operator<'a> {
             api,
             id,
             log: Vec::new(),
+            null_presses: Vec::new(),
             declination_deg: None,
         }
     }
@@ -164,16 +168,15 @@ impl<'a> Operator<'a> {
         panic!("could not mount the sensor {preset} within ±100 nT in 8 tries: {reasons:#?}");
     }
 
-    /// Nulls until a record is accepted (a record refused for the ±1 nT null nulls again).
+    /// Presses Null, then records; presses again only when the record is refused for the
+    /// ±1 nT null (the server steps until the axis is within it, but with the field half-way
+    /// between two codes no code is, until the field drifts). The presses are counted in
+    /// [`Operator::null_presses`].
     pub async fn null_and_record(&mut self) -> Value {
-        // A turned sensor reads at the edge of the range: the first null brings it in from the
-        // reference F, the second from a settled reading (K1 as stored is 0.1 % off).
-        self.must(json!({"action": "null"})).await;
-        // One DAC code moves the axis by K1 ≈ 2.2 nT: with the field half-way between two
-        // codes no code is within ±1 nT, and only the field's own drift helps — as an operator
-        // at the pillar would, wait a little between tries.
-        for attempt in 0..30 {
-            if attempt >= 6 {
+        for press in 1..=30 {
+            // One DAC code moves the axis by K1 ≈ 2.2 nT: as an operator at the pillar would,
+            // wait a little between later tries for the field to drift.
+            if press > 6 {
                 tokio::time::sleep(Duration::from_millis(500)).await;
             }
             self.must(json!({"action": "null"})).await;
@@ -184,7 +187,10 @@ impl<'a> Operator<'a> {
             assert_eq!(code, 202, "record: {answer}");
             let view = self.idle().await;
             match view["last_error"].as_str() {
-                None => return view,
+                None => {
+                    self.null_presses.push(press);
+                    return view;
+                }
                 Some(e) if e.contains("within ±") => continue,
                 Some(e) => panic!("record failed: {e}"),
             }
@@ -192,7 +198,7 @@ impl<'a> Operator<'a> {
         let view = self.view().await;
         let notes = latest_entries(&view, 12);
         panic!(
-            "the axis did not null within ±1 nT in 30 tries; last error {}, checks {}, latest entries {notes:#?}",
+            "the axis did not null within ±1 nT in 30 presses; last error {}, checks {}, latest entries {notes:#?}",
             view["last_error"], view["checks"]
         );
     }

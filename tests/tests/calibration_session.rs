@@ -40,13 +40,30 @@ async fn whole_calibration(rate: f64, delta_f: f64, hand_arcmin: f64, diurnal_nt
     let cpu = cpu_seconds(server.pid()) - cpu_before;
     assert_eq!(view["status"], "done", "{view}");
     assert_eq!(step_tag(&view), "done");
+    // Null in one press (issue 20): the server steps until the axis is within ±1 nT. Only a
+    // field that lies between two codes (one code ≈ 2.2 nT, so about one position in eleven)
+    // needs a second press after the field has drifted.
+    assert_eq!(
+        op.null_presses.len(),
+        6,
+        "two null steps per axis: {:?}",
+        op.null_presses
+    );
+    let at_once = op.null_presses.iter().filter(|&&n| n == 1).count();
+    assert!(
+        at_once >= 3,
+        "most null steps must take one press of Null, presses per step: {:?}",
+        op.null_presses
+    );
     let figures = check_against_truth(&admin, &view).await;
     let instrument_s = instrument_seconds(&view, &started);
     let summary = format!(
         "rate {rate}, ΔF {delta_f} nT, hand {hand_arcmin}′, diurnal {diurnal_nt} nT: wall {:.1} s, \
-         instrument time {instrument_s:.0} s, server CPU {cpu:.1} s, {} actions\n{figures}",
+         instrument time {instrument_s:.0} s, server CPU {cpu:.1} s, {} actions, Null presses \
+         per null step {:?}\n{figures}",
         elapsed.as_secs_f64(),
-        op.log.len()
+        op.log.len(),
+        op.null_presses
     );
     eprintln!("{summary}");
     summary

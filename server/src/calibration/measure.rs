@@ -483,8 +483,19 @@ async fn k2_measure(
     Ok(())
 }
 
-/// The one-step null of the step's axis from one settled second. A saturated axis (just
-/// turned) is brought into range from the reference F: along F the field is ±F.
+/// Null steps one press of Null takes at most. With the stored K1 up to 0.1 % off, the first
+/// step from a reading at the edge of the range leaves 40–50 nT, the second a few hundredths
+/// of a nT plus the code's rounding: two or three steps are the rule, four allow for a field
+/// that moved meanwhile.
+const NULL_STEPS: usize = 4;
+
+/// Nulls the step's axis as an operator would: a one-step null from one settled second,
+/// repeated on the new code's settled second until the reading is within the null tolerance
+/// (at most [`NULL_STEPS`] steps, each in the session's history). A saturated axis (just
+/// turned) is brought into range from the reference F first: along F the field is ±F. When
+/// the nearest code itself leaves more than the tolerance (the field half-way between two
+/// codes, one code ≈ K1 ≈ 2.2 nT), stepping again cannot help: the note says so, and the
+/// field's own drift brings the axis within a moment later.
 pub async fn null(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiError> {
     let record = session.record().await;
     let StepId::Null { axis, position } = record.procedure.current_step_id() else {
@@ -492,69 +503,132 @@ pub async fn null(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiErr
     };
     let t = record.procedure.config().tolerances.clone();
     let k1 = *record.procedure.k1_in_force().get(axis);
-    let mut tap = instrument(session)?;
-    let progress = Progress::new(t.settling_s + 1.0);
-    let window = read_window(session, &mut tap, &progress, "null", t.settling_s, 1.0).await?;
     let i = axis.index();
-    let reading = window.mean(i);
-    let from = i32::from(window.dac[i]);
-    // Within 10 nT of the range's edge the reading is clipped and says nothing of the field.
-    let code = if reading.abs() >= t.measuring_range_nt - 10.0 {
-        let f = session
-            .state
-            .reference
-            .recent(1)
-            .last()
-            .map(|r| r.f_nt)
-            .ok_or_else(|| {
-                ApiError::Conflict(format!(
-                    "null {axis}: the reading is at the edge of the measuring range and there is \
-                     no reference F to estimate the field from"
-                ))
-            })?;
-        let delta_f = record
-            .procedure
-            .config()
-            .site_difference
-            .map_or(0.0, |s| s.delta_f_nt);
-        let along = match position {
-            Position::Parallel => f - delta_f,
-            Position::Antiparallel => -(f - delta_f),
+    let mut tap = instrument(session)?;
+    let step_s = t.settling_s + 1.0;
+    let mut progress = Progress::new((NULL_STEPS + 1) as f64 * step_s);
+    let mut steps = 0;
+    loop {
+        let phase = if steps == 0 {
+            "null".to_string()
+        } else {
+            format!("null, step {}", steps + 1)
         };
-        // R = B + K1·DAC = 0 with B = ±F.
-        (-along / k1).round() as i32
-    } else {
-        one_step_null(from, reading, k1, t.measuring_range_nt)
-            .map_err(|e| ApiError::Conflict(format!("null {axis}: {e}")))?
-            .dac
-    };
-    let code = i16::try_from(code).map_err(|_| {
-        ApiError::Conflict(format!(
-            "null {axis}: the code {code} is outside the DAC's −32768 … 32767"
-        ))
-    })?;
-    let applied = set_dacs(
-        session,
-        &mut tap,
-        user,
-        {
-            let mut target = [None; 3];
-            target[i] = Some(code);
-            target
-        },
-        &format!("null {axis}"),
-    )
-    .await?;
-    let dac = applied.dac;
-    session
-        .note(
+        let window = read_window(session, &mut tap, &progress, &phase, t.settling_s, 1.0).await?;
+        progress.finish_phase(step_s);
+        let reading = window.mean(i);
+        let from = i32::from(window.dac[i]);
+        let settled_dac = window.dac;
+        let at = window.samples.last().map(|s| s.0);
+        let within = reading.abs() <= t.null_max_nt;
+        if within || steps == NULL_STEPS {
+            let words = match (within, steps) {
+                (true, 0) => format!(
+                    "null {axis}: {reading:.2} nT at DAC {from}, already within ±{} nT",
+                    t.null_max_nt
+                ),
+                (true, _) => format!(
+                    "null {axis}: {reading:.2} nT at DAC {from}, within ±{} nT after {steps} \
+                     step{}",
+                    t.null_max_nt,
+                    if steps == 1 { "" } else { "s" }
+                ),
+                (false, _) => format!(
+                    "null {axis}: still {reading:.2} nT at DAC {from} after {steps} steps, \
+                     outside ±{} nT: is the sensor still moving? Press Null again once it is \
+                     still",
+                    t.null_max_nt
+                ),
+            };
+            if let Some(at) = at {
+                session
+                    .note(user, at, words, |record| {
+                        record.expected_dac = Some(settled_dac)
+                    })
+                    .await?;
+            }
+            return Ok(());
+        }
+        // Within 10 nT of the range's edge the reading is clipped and says nothing of the field.
+        let code = if reading.abs() >= t.measuring_range_nt - 10.0 {
+            let f = session
+                .state
+                .reference
+                .recent(1)
+                .last()
+                .map(|r| r.f_nt)
+                .ok_or_else(|| {
+                    ApiError::Conflict(format!(
+                        "null {axis}: the reading is at the edge of the measuring range and \
+                         there is no reference F to estimate the field from"
+                    ))
+                })?;
+            let delta_f = record
+                .procedure
+                .config()
+                .site_difference
+                .map_or(0.0, |s| s.delta_f_nt);
+            let along = match position {
+                Position::Parallel => f - delta_f,
+                Position::Antiparallel => -(f - delta_f),
+            };
+            // R = B + K1·DAC = 0 with B = ±F.
+            (-along / k1).round() as i32
+        } else {
+            one_step_null(from, reading, k1, t.measuring_range_nt)
+                .map_err(|e| ApiError::Conflict(format!("null {axis}: {e}")))?
+                .dac
+        };
+        if code == from {
+            // The nearest code already: another step would set the same code.
+            if let Some(at) = at {
+                session
+                    .note(
+                        user,
+                        at,
+                        format!(
+                            "null {axis}: DAC {from} is the nearest code and leaves {reading:.2} \
+                             nT, outside ±{} nT (the field lies between two codes): press Null \
+                             again in a moment, as the field drifts",
+                            t.null_max_nt
+                        ),
+                        |record| record.expected_dac = Some(settled_dac),
+                    )
+                    .await?;
+            }
+            return Ok(());
+        }
+        let code = i16::try_from(code).map_err(|_| {
+            ApiError::Conflict(format!(
+                "null {axis}: the code {code} is outside the DAC's −32768 … 32767"
+            ))
+        })?;
+        steps += 1;
+        let applied = set_dacs(
+            session,
+            &mut tap,
             user,
-            applied.time,
-            format!("null {axis}: DAC {from} → {code} (reading was {reading:.2} nT, K1 {k1})"),
-            |record| record.expected_dac = Some(dac),
+            {
+                let mut target = [None; 3];
+                target[i] = Some(code);
+                target
+            },
+            &format!("null {axis}, step {steps}"),
         )
         .await?;
-    Ok(())
+        let dac = applied.dac;
+        session
+            .note(
+                user,
+                applied.time,
+                format!(
+                    "null {axis}, step {steps}: DAC {from} → {code} (reading was {reading:.2} nT, \
+                     K1 {k1})"
+                ),
+                |record| record.expected_dac = Some(dac),
+            )
+            .await?;
+    }
 }
 
 /// Part 2's mounting: acquisition restarted so the firmware auto-compensates; any axis still
