@@ -6,8 +6,11 @@
 //! allows exactly the inline scripts and `<style>`s the page carries, by their SHA-256 — no
 //! `'unsafe-inline'` or `'unsafe-eval'` for scripts — and answers that are not pages get a
 //! policy that allows nothing. One concession: `style` attributes (`style-src-attr`), which
-//! the interface's components set as they draw (a progress bar's width, a gauge's marker) and
-//! which run no script; `<style>` elements and style sheets from elsewhere stay refused.
+//! run no script. The interface's own components set none (the progress bar and the gauges
+//! are SVG geometry), but the charts' library does: plotters measures every label with a
+//! temporary `<span>` whose font is set by a style attribute (plotters 0.3.7,
+//! `style/font/web.rs`), and refused, the labels are laid out in the wrong font size.
+//! `<style>` elements and style sheets from elsewhere stay refused.
 
 use axum::extract::Request;
 use axum::http::{HeaderMap, HeaderValue, header};
@@ -157,6 +160,8 @@ mod unit {
         assert!(!style_src.contains("unsafe-inline"), "{policy}");
         assert!(!policy.contains("'unsafe-eval'"), "{policy}");
         assert_eq!(directive(&policy, "style-src-attr"), "'unsafe-inline'");
+        // … and only there.
+        assert_eq!(policy.matches("'unsafe-inline'").count(), 1, "{policy}");
         assert!(policy.contains("'wasm-unsafe-eval'"), "{policy}");
         assert!(policy.contains("frame-ancestors 'none'"), "{policy}");
     }

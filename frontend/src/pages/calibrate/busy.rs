@@ -46,10 +46,13 @@ pub fn BusyPanel() -> impl IntoView {
                     <span class="busy-action">{move || busy.with(|b| b.as_ref().map(|b| action_words(&b.action)).unwrap_or_default())}</span>
                     <span class="busy-percent">{move || format!("{:.0} %", percent())}</span>
                 </div>
-                <div class="progress" id="busy-progress" role="progressbar" aria-valuemin="0" aria-valuemax="100"
-                    aria-valuenow=move || format!("{:.0}", percent())>
-                    <div class="progress-fill" style=move || format!("width: {:.1}%", percent())></div>
-                </div>
+                // An SVG bar: its length is an attribute, not a style, so the page's
+                // Content-Security-Policy needs no inline styles (docs/security.md).
+                <svg class="progress" id="busy-progress" role="progressbar" aria-valuemin="0" aria-valuemax="100"
+                    aria-valuenow=move || format!("{:.0}", percent())
+                    viewBox="0 0 100 1" preserveAspectRatio="none">
+                    <rect class="progress-fill" x="0" y="0" height="1" width=move || format!("{:.1}", percent())></rect>
+                </svg>
                 <div class="busy-phase" id="busy-phase">{move || busy.with(|b| b.as_ref().map(|b| b.phase.clone()).unwrap_or_default())}</div>
                 <dl class="busy-times">
                     <Show when=move || busy.with(|b| b.as_ref().is_some_and(|b| b.settling_remaining_s > 0.0))>

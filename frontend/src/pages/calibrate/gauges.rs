@@ -210,10 +210,13 @@ fn Gauge(
         <div class=class id=id role="group" aria-label=move || check_name(&precondition)>
             <div class="gauge-name">{move || check_name(&precondition)}</div>
             <div class="gauge-value"><span class="digits">{digits}</span><span class="unit">" nT"</span></div>
-            <div class="gauge-bar" aria-hidden="true">
-                <div class="gauge-zone"></div>
-                <div class="gauge-marker" style=move || format!("left: {:.1}%", marker())></div>
-            </div>
+            // An SVG bar (0 … 100 across): the marker's place is an attribute, not a style, so
+            // the page's Content-Security-Policy needs no inline styles (docs/security.md).
+            <svg class="gauge-bar" aria-hidden="true" viewBox="0 0 100 10" preserveAspectRatio="none">
+                <rect class="gauge-zone" x="25" y="0" width="50" height="10"></rect>
+                <line class="gauge-marker" y1="-3" y2="13"
+                    x1=move || format!("{:.1}", marker()) x2=move || format!("{:.1}", marker())></line>
+            </svg>
             <div class="gauge-limit">{move || tf("calibrate.gauge.limit", &[("limit", limit())])}</div>
         </div>
     }
