@@ -136,6 +136,17 @@ impl ApiClient {
         }
     }
 
+    /// Waits (up to a minute) until the instrument streams, is recorded and its coefficients
+    /// are known: what a calibration needs before it can start.
+    pub async fn wait_streaming_with_coefficients(&self) -> Value {
+        self.wait_status(
+            Duration::from_secs(60),
+            "streaming with coefficients",
+            |s| s["recording"] == true && !s["coefficients"].is_null(),
+        )
+        .await
+    }
+
     /// Waits until `seconds` of the instrument's own clock have passed: that many more frames
     /// (one a second of instrument time, at any simulator rate) instead of a wall-clock sleep
     /// whose worth depends on the rate and on how busy the machine is. Panics after

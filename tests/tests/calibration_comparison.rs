@@ -32,13 +32,7 @@ async fn idle(admin: &ApiClient, id: i64) -> Value {
 async fn the_comparison_step_records_the_reports_of_recorded_days() {
     let server = TaraturaServer::simulated(40.0, &[]).await;
     let admin = server.admin().await;
-    admin
-        .wait_status(
-            Duration::from_secs(60),
-            "streaming with coefficients",
-            |s| s["recording"] == true && !s["coefficients"].is_null(),
-        )
-        .await;
+    admin.wait_streaming_with_coefficients().await;
     // Part 1 and part 2 on one axis each (the others are the session tests' business), then
     // part 3.
     let (mut op, _) = Operator::start(

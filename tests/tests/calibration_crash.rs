@@ -15,16 +15,6 @@ use taratura_tests::server::TaraturaServer;
 
 const RATE: f64 = 40.0;
 
-async fn ready(admin: &taratura_tests::client::ApiClient) {
-    admin
-        .wait_status(
-            Duration::from_secs(60),
-            "streaming with coefficients",
-            |s| s["recording"] == true && !s["coefficients"].is_null(),
-        )
-        .await;
-}
-
 fn entries(view: &Value) -> Vec<Value> {
     view["events"].as_array().cloned().unwrap_or_default()
 }
@@ -43,7 +33,7 @@ async fn crash_and_resume(
     let rate = RATE.to_string();
     let mut server = TaraturaServer::simulated(RATE, &["--sim-truth", &truth]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let (mut op, _) = Operator::start(&admin, start_body(1.5)).await;
     let id = op.id;
     let before = op.run_until(&at).await;
@@ -69,7 +59,7 @@ async fn crash_and_resume(
 
     let server = server.restart().await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let mut op = Operator::resume(&admin, id);
     // The session is there at once, at the same step, with every entry it had on disk.
     let view = op.view().await;
@@ -213,7 +203,7 @@ async fn kill_9_in_the_middle_of_a_k2_measurement_resumes_and_completes() {
 async fn a_resumed_session_starts_acquisition_it_finds_stopped() {
     let mut server = TaraturaServer::simulated(RATE, &[]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let (op, _) = Operator::start(
         &admin,
         json!({"check_field_before_start": false, "comparison": false}),
@@ -245,6 +235,6 @@ async fn a_resumed_session_starts_acquisition_it_finds_stopped() {
             .any(|n| n.contains("acquisition was stopped when the session resumed: started again")),
         "{notes:#?}"
     );
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     assert_eq!(step_tag(&view), "align", "{}", view["step"]);
 }

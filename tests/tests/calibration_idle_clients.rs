@@ -17,13 +17,7 @@ const IDLE_CONNECTIONS: usize = 1000;
 async fn idle_and_slow_clients_do_not_stop_a_calibration() {
     let server = TaraturaServer::simulated(RATE, &[]).await;
     let admin = server.admin().await;
-    admin
-        .wait_status(
-            Duration::from_secs(60),
-            "streaming with coefficients",
-            |s| s["recording"] == true && !s["coefficients"].is_null(),
-        )
-        .await;
+    admin.wait_streaming_with_coefficients().await;
     let address = server
         .base_url
         .trim_start_matches("http://")

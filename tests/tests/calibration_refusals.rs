@@ -12,16 +12,6 @@ use taratura_tests::server::TaraturaServer;
 
 const RATE: f64 = 40.0;
 
-async fn ready(admin: &ApiClient) {
-    admin
-        .wait_status(
-            Duration::from_secs(60),
-            "streaming with coefficients",
-            |s| s["recording"] == true && !s["coefficients"].is_null(),
-        )
-        .await;
-}
-
 /// What must not change when an action is refused.
 fn fingerprint(view: &Value) -> (Value, usize, Value) {
     (
@@ -43,7 +33,7 @@ async fn refused_actions_change_nothing_and_are_audited() {
     server.add_user("olga", "observer", "observer-password-1");
     server.add_user("bob", "operator", "operator-password-1");
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let (mut op, _) = Operator::start(
         &admin,
         json!({"check_field_before_start": false, "comparison": false}),
@@ -213,7 +203,7 @@ async fn abort_after_a_null(admin: &ApiClient, restore: bool) -> (Vec<i64>, Vec<
 async fn abort_restores_the_dac_codes_of_the_start_unless_told_not_to() {
     let server = TaraturaServer::simulated(RATE, &[]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let (code, _) = admin.post("/api/control/take", json!({})).await;
     assert_eq!(code, 200);
 
@@ -243,7 +233,7 @@ async fn the_live_stream_carries_every_change_of_the_session() {
     let server = TaraturaServer::simulated(RATE, &[]).await;
     server.add_user("olga", "observer", "observer-password-1");
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let olga = ApiClient::login(&server.base_url, "olga", "observer-password-1").await;
     let mut live = olga.live().await;
     let (mut op, _) = Operator::start(&admin, json!({"comparison": false})).await;
@@ -314,7 +304,7 @@ async fn the_live_stream_carries_every_change_of_the_session() {
 async fn a_write_over_coefficients_changed_behind_the_session_needs_confirmation() {
     let server = TaraturaServer::simulated(RATE, &[]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let (mut op, _) = Operator::start(
         &admin,
         json!({"check_field_before_start": false, "comparison": false, "k1_axes": ["z"]}),

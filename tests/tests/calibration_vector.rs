@@ -26,16 +26,6 @@ const RATE: f64 = 50.0;
 /// The site difference the simulator has and the session is told.
 const DELTA_F: f64 = 3.0;
 
-async fn ready(admin: &ApiClient) {
-    admin
-        .wait_status(
-            Duration::from_secs(60),
-            "streaming with coefficients",
-            |s| s["recording"] == true && !s["coefficients"].is_null(),
-        )
-        .await;
-}
-
 fn events(view: &Value) -> Vec<Value> {
     view["events"].as_array().cloned().unwrap_or_default()
 }
@@ -66,7 +56,7 @@ async fn a_calibration_with_24_level_positions_recovers_the_offsets_and_angles()
     let truth_path = truth_file(dir.path(), DELTA_F, 3.0, 40.0);
     let server = TaraturaServer::simulated(RATE, &["--sim-truth", &truth_path]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let body = json!({
         "note": "calibration with the scalar calibration",
         "site_difference": {"delta_f_nt": DELTA_F, "u_nt": 0.1},
@@ -289,7 +279,7 @@ async fn a_wrong_position_is_refused_and_a_crash_mid_position_resumes_it() {
     let truth_path = truth_file(dir.path(), DELTA_F, 3.0, 40.0);
     let mut server = TaraturaServer::simulated(RATE, &["--sim-truth", &truth_path]).await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let body = json!({
         "site_difference": {"delta_f_nt": DELTA_F, "u_nt": 0.1},
         "comparison": false,
@@ -345,7 +335,7 @@ async fn a_wrong_position_is_refused_and_a_crash_mid_position_resumes_it() {
 
     let server = server.restart().await;
     let admin = server.admin().await;
-    ready(&admin).await;
+    admin.wait_streaming_with_coefficients().await;
     let mut op = Operator::resume(&admin, id);
     let view = op.view().await;
     assert_eq!(view["step"]["id"]["number"], 4, "resumed at position 4");

@@ -43,6 +43,23 @@ fn refusal_words(response: &TestResponse) -> String {
         .to_string()
 }
 
+/// A server of its own with one operator, `anna`, set up further by `configure` (an
+/// instrument, allowed origins, TLS) before it starts answering.
+async fn state_with_anna(configure: impl FnOnce(&mut AppState)) -> Arc<AppState> {
+    let storage = SqliteStorage::in_memory().await.expect("database");
+    storage
+        .create_user(
+            "anna",
+            taratura_shared::api::Role::Operator,
+            "anna-password",
+        )
+        .await
+        .expect("user");
+    let mut state = AppState::build(None, Arc::new(storage));
+    configure(&mut state);
+    Arc::new(state)
+}
+
 #[tokio::test]
 async fn a_foreign_page_cannot_take_control_with_the_operators_cookie() {
     let state = state_with_users().await;
@@ -86,19 +103,8 @@ async fn a_foreign_page_cannot_take_control_with_the_operators_cookie() {
 async fn a_foreign_page_cannot_set_a_dac_code_and_nothing_is_audited() {
     use crate::instrument::tests::fake::{FakeConfig, connect};
 
-    let storage = SqliteStorage::in_memory().await.expect("database");
-    storage
-        .create_user(
-            "anna",
-            taratura_shared::api::Role::Operator,
-            "anna-password",
-        )
-        .await
-        .expect("user");
-    let mut state = AppState::build(None, Arc::new(storage));
     let (instrument, _received) = connect(FakeConfig::default()).await;
-    state.instrument = Some(instrument);
-    let state = Arc::new(state);
+    let state = state_with_anna(|state| state.instrument = Some(instrument)).await;
     let anna = login(&state, "anna", "anna-password").await;
     state.control.take("anna", false).expect("free");
 
@@ -135,21 +141,10 @@ async fn a_foreign_page_cannot_set_a_dac_code_and_nothing_is_audited() {
 
 #[tokio::test]
 async fn an_allowed_development_origin_may_write_and_scripts_without_origin_too() {
-    let mut state = AppState::build(
-        None,
-        Arc::new(SqliteStorage::in_memory().await.expect("database")),
-    );
-    state.allowed_origins = vec!["http://127.0.0.1:8080".into()];
-    let state = Arc::new(state);
-    state
-        .storage
-        .create_user(
-            "anna",
-            taratura_shared::api::Role::Operator,
-            "anna-password",
-        )
-        .await
-        .expect("user");
+    let state = state_with_anna(|state| {
+        state.allowed_origins = vec!["http://127.0.0.1:8080".into()];
+    })
+    .await;
     // `login` sends no Origin, as a script does.
     let anna = login(&state, "anna", "anna-password").await;
     let dev = send(
@@ -231,27 +226,11 @@ async fn bodies_are_bounded_per_route() {
     assert!(response.status.is_client_error(), "{}", response.json);
 }
 
-/// A server of its own with one operator, `anna`, over TLS or not.
-async fn state_with_anna(https: bool) -> Arc<AppState> {
-    let storage = SqliteStorage::in_memory().await.expect("database");
-    storage
-        .create_user(
-            "anna",
-            taratura_shared::api::Role::Operator,
-            "anna-password",
-        )
-        .await
-        .expect("user");
-    let mut state = AppState::build(None, Arc::new(storage));
-    state.https = https;
-    Arc::new(state)
-}
-
 #[tokio::test]
 async fn the_session_cookie_is_secure_under_tls_only() {
     let body = json!({"name": "anna", "password": "anna-password"}).to_string();
     for https in [false, true] {
-        let state = state_with_anna(https).await;
+        let state = state_with_anna(|state| state.https = https).await;
         let response = call(&state, Method::POST, "/api/login", None, Some(&body)).await;
         assert_eq!(response.status, StatusCode::OK, "{}", response.json);
         let cookie = response.headers[header::SET_COOKIE]
