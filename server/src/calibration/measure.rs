@@ -20,6 +20,7 @@ use super::ops::{dac_words, execute, set_dacs, stream_error};
 use super::session::ActiveSession;
 use crate::error::ApiError;
 use crate::instrument::DriverCommand;
+use crate::storage::CalibrationRecord;
 
 /// How long to wait for the reference magnetometer's next reading before giving up (wall).
 const REFERENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(15);
@@ -549,36 +550,7 @@ pub async fn null(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiErr
             }
             return Ok(());
         }
-        // Within 10 nT of the range's edge the reading is clipped and says nothing of the field.
-        let code = if reading.abs() >= t.measuring_range_nt - 10.0 {
-            let f = session
-                .state
-                .reference
-                .recent(1)
-                .last()
-                .map(|r| r.f_nt)
-                .ok_or_else(|| {
-                    ApiError::Conflict(format!(
-                        "null {axis}: the reading is at the edge of the measuring range and \
-                         there is no reference F to estimate the field from"
-                    ))
-                })?;
-            let delta_f = record
-                .procedure
-                .config()
-                .site_difference
-                .map_or(0.0, |s| s.delta_f_nt);
-            let along = match position {
-                Position::Parallel => f - delta_f,
-                Position::Antiparallel => -(f - delta_f),
-            };
-            // R = B + K1·DAC = 0 with B = ±F.
-            (-along / k1).round() as i32
-        } else {
-            one_step_null(from, reading, k1, t.measuring_range_nt)
-                .map_err(|e| ApiError::Conflict(format!("null {axis}: {e}")))?
-                .dac
-        };
+        let code = null_code(session, &record, axis, position, reading, from)?;
         if code == from {
             // The nearest code already: another step would set the same code.
             if let Some(at) = at {
@@ -629,6 +601,48 @@ pub async fn null(session: &Arc<ActiveSession>, user: &str) -> Result<(), ApiErr
             )
             .await?;
     }
+}
+
+/// The code one null step sets from a settled `reading` at code `from`. Within 10 nT of the
+/// range's edge the reading is clipped and says nothing of the field: the code comes from the
+/// reference F instead (R = B + K1·DAC = 0 with B = ±F along the axis).
+fn null_code(
+    session: &ActiveSession,
+    record: &CalibrationRecord,
+    axis: Axis,
+    position: Position,
+    reading: f64,
+    from: i32,
+) -> Result<i32, ApiError> {
+    let t = &record.procedure.config().tolerances;
+    let k1 = *record.procedure.k1_in_force().get(axis);
+    if reading.abs() >= t.measuring_range_nt - 10.0 {
+        let f = session
+            .state
+            .reference
+            .recent(1)
+            .last()
+            .map(|r| r.f_nt)
+            .ok_or_else(|| {
+                ApiError::Conflict(format!(
+                    "null {axis}: the reading is at the edge of the measuring range and there \
+                     is no reference F to estimate the field from"
+                ))
+            })?;
+        let delta_f = record
+            .procedure
+            .config()
+            .site_difference
+            .map_or(0.0, |s| s.delta_f_nt);
+        let along = match position {
+            Position::Parallel => f - delta_f,
+            Position::Antiparallel => -(f - delta_f),
+        };
+        return Ok((-along / k1).round() as i32);
+    }
+    Ok(one_step_null(from, reading, k1, t.measuring_range_nt)
+        .map_err(|e| ApiError::Conflict(format!("null {axis}: {e}")))?
+        .dac)
 }
 
 /// Part 2's mounting: acquisition restarted so the firmware auto-compensates; any axis still
