@@ -162,11 +162,13 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let candidate = tmp.path().join("candidate.min");
     derived_candidate(&reference, &candidate, 1.0005, 40);
+    // The plain line, no drift fitted: the oracle below is the textbook slope.
     let output = taratura(&[
         "iaga",
         "compare",
         reference.to_str().expect("UTF-8 path"),
         candidate.to_str().expect("UTF-8 path"),
+        "--no-drift",
     ]);
     assert!(
         output.status.success(),
@@ -256,6 +258,18 @@ fn compare_recovers_a_known_scale_error_on_a_real_day() {
     let z = &elements[2];
     assert!((number(z, "mean_difference") + 3.5).abs() < 1e-6, "{z}");
     assert!(number(z, "std_difference") < 0.01, "{z}");
+
+    // By default a drift line is fitted beside the scale: the ratio moves by less than its
+    // (wider) error, and the known one is still within two of it.
+    let drifting = compare(&reference, &candidate, &["--pair", "H"]);
+    let with_drift = &drifting["elements"][0];
+    let error = number(with_drift, "scale_ratio_std_error");
+    assert!(error >= honest, "{with_drift}");
+    assert!(
+        (number(with_drift, "scale_ratio") - 1.0005).abs() < 2.0 * error,
+        "{with_drift}"
+    );
+    assert!(with_drift["drift_per_day"].is_number(), "{with_drift}");
 }
 
 #[test]
@@ -372,8 +386,15 @@ fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let candidate = tmp.path().join("scaled.sec");
     scaled_copy(&reference, &candidate, 1.0005, 3.0);
-    let report = compare(&reference, &candidate, &[]);
+    // The floor's arithmetic below is the plain line's; the drift's line only widens it.
+    let report = compare(&reference, &candidate, &["--no-drift"]);
+    let with_drift = compare(&reference, &candidate, &[]);
     let h = &report["elements"][0];
+    assert!(
+        with_drift["elements"][0]["scale_ratio_std_error"].as_f64()
+            >= h["scale_ratio_std_error"].as_f64(),
+        "{with_drift}"
+    );
     for key in CONTRACT_KEYS {
         assert!(h.get(key).is_some(), "{key} missing from {h}");
     }
@@ -410,7 +431,11 @@ fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
     assert!(number("mean_difference_std_error") < 1e-3, "{h}");
 
     // A user who cares only about 1 % gets a resolved ratio from the same data.
-    let lenient = compare(&reference, &candidate, &["--tolerance", "0.01"]);
+    let lenient = compare(
+        &reference,
+        &candidate,
+        &["--tolerance", "0.01", "--no-drift"],
+    );
     let h = &lenient["elements"][0];
     assert_eq!(h["resolvable"], true, "{h}");
     assert!(
@@ -420,7 +445,11 @@ fn a_scaled_copy_of_a_quiet_quarter_hour_is_not_resolvable() {
         "{h}"
     );
     // A coarser stated resolution widens the error in proportion.
-    let coarse = compare(&reference, &candidate, &["--resolution", "0.1"]);
+    let coarse = compare(
+        &reference,
+        &candidate,
+        &["--resolution", "0.1", "--no-drift"],
+    );
     let coarse_error = coarse["elements"][0]["scale_ratio_std_error"]
         .as_f64()
         .expect("error");
@@ -553,4 +582,86 @@ fn mismatched_files_are_named_and_a_second_file_meets_minutes_filtered() {
     );
     let same = compare(&seconds, &seconds, &[]);
     assert!(same["cadence_note"].is_null(), "{same}");
+}
+
+#[test]
+fn a_candidate_three_seconds_late_reports_its_clock_offset() {
+    // Three hours of Conrad Observatory seconds (tests/fixtures/magpy). The candidate writes
+    // at every second the field of three seconds before, 200 ppm high: its file shows every
+    // event 3 s later than the reference's.
+    use taratura_shared::iaga::{IagaValue, parse_iaga, write_iaga};
+    let reference = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/fixtures/magpy/wic20180829_0400-0659vsec.sec"
+    ));
+    let mut file = parse_iaga(&std::fs::read(&reference).expect("readable")).expect("parses");
+    let original = file.records.clone();
+    // The candidate's own noise, 0.01 nT (an instrument never reads the same rounded numbers
+    // as another: a noiseless scaled copy errs in step with the level, docs/comparison.md).
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut noise = move || {
+        let mut sum = 0.0;
+        for _ in 0..12 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            sum += (state >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        0.01 * (sum - 6.0)
+    };
+    for (k, record) in file.records.iter_mut().enumerate() {
+        for column in 0..3 {
+            let late = k
+                .checked_sub(3)
+                .and_then(|j| original[j].values[column].value());
+            record.values[column] = match late {
+                Some(value) => IagaValue::from_number(value * 1.0002 + 1.5 + noise()),
+                None => IagaValue::Missing,
+            };
+        }
+    }
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let candidate = tmp.path().join("late.sec");
+    std::fs::write(
+        &candidate,
+        write_iaga(&file.header, &file.records).expect("writes"),
+    )
+    .expect("write the candidate");
+
+    let report = compare(&reference, &candidate, &["--pair", "H"]);
+    let h = &report["elements"][0];
+    let number = |h: &Value, key: &str| h[key].as_f64().unwrap_or_else(|| panic!("{key} in {h}"));
+    let shift = number(h, "time_shift_s");
+    let error = number(h, "time_shift_std_error_s");
+    assert!((shift - 3.0).abs() <= 3.0 * error, "{h}");
+    assert!(error < 0.05, "{h}");
+    assert_eq!(h["time_shift_resolvable"], true, "{h}");
+    assert_eq!(h["time_aligned"], false, "{h}");
+    let verdict = h["verdict"].as_str().expect("a verdict");
+    assert!(verdict.contains("later than the reference"), "{verdict}");
+
+    // Asked to, the comparison moves the candidate back before the fit: the residuals shrink
+    // to the rounding, and the ratio is found within its (smaller) error.
+    let aligned = compare(&reference, &candidate, &["--pair", "H", "--align-time"]);
+    let a = &aligned["elements"][0];
+    assert_eq!(a["time_aligned"], true, "{a}");
+    assert!(
+        number(a, "fit_rms") < 0.5 * number(h, "fit_rms"),
+        "{a}\n{h}"
+    );
+    let ratio_error = number(a, "scale_ratio_std_error");
+    assert!(
+        (number(a, "scale_ratio") - 1.0002).abs() <= 3.0 * ratio_error,
+        "{a}"
+    );
+    assert!(ratio_error < number(h, "scale_ratio_std_error"), "{a}\n{h}");
+
+    // Without the drift term the report says no drift was fitted.
+    let plain = compare(&reference, &candidate, &["--pair", "H", "--no-drift"]);
+    assert_eq!(
+        plain["elements"][0]["drift_per_day"],
+        Value::Null,
+        "{plain}"
+    );
+    assert!(h["drift_per_day"].is_number(), "{h}");
 }

@@ -70,6 +70,14 @@ fn report() -> ComparisonReport {
         resolvable: true,
         span_to_resolve: None,
         verdict: "resolved: ±500 ppm".into(),
+        scale_ratio_std_error_local: 3.0e-12,
+        error_blocks: 20,
+        drift_per_day: Some(-0.0125),
+        drift_per_day_std_error: Some(0.003),
+        time_shift_s: Some(2.3),
+        time_shift_std_error_s: Some(0.004),
+        time_shift_resolvable: true,
+        time_aligned: false,
     };
     ComparisonReport {
         reference_station: Some("AQU".into()),
@@ -492,7 +500,7 @@ fn events() {
 }
 
 /// The JSON of [`report`]: the flattened element keeps its statistics beside the two names.
-const REPORT: &str = r#"{"reference_station":"AQU","candidate_station":null,"start":"2015-03-10T15:06:40.250Z","end":"2015-03-10T16:05:40.250Z","elements":[{"reference_element":"H","candidate_element":"X","pairs":1440,"mean_difference":46.700392201597424,"std_difference":0.0014810272217592624,"scale_ratio":1.002099999999953,"scale_ratio_std_error":3.1743628372105367e-12,"offset":0.5,"fit_rms":0.01,"correlation":0.9999999999999999,"reference_resolution":0.01,"candidate_resolution":0.0,"rounding_noise":0.002886751345948129,"effective_pairs":3.0,"scale_ratio_std_error_scatter":7.098091089251859e-13,"scale_ratio_dilution":-0.0,"mean_difference_std_error":0.0008550714651598737,"reference_span":1.9999980013344612,"tolerance":0.0005,"resolvable":true,"span_to_resolve":null,"verdict":"resolved: ±500 ppm"}],"skipped":[{"element":"F","reason":"all missing"}],"cadence_note":"paired as they are"}"#;
+const REPORT: &str = r#"{"reference_station":"AQU","candidate_station":null,"start":"2015-03-10T15:06:40.250Z","end":"2015-03-10T16:05:40.250Z","elements":[{"reference_element":"H","candidate_element":"X","pairs":1440,"mean_difference":46.700392201597424,"std_difference":0.0014810272217592624,"scale_ratio":1.002099999999953,"scale_ratio_std_error":3.1743628372105367e-12,"offset":0.5,"fit_rms":0.01,"correlation":0.9999999999999999,"reference_resolution":0.01,"candidate_resolution":0.0,"rounding_noise":0.002886751345948129,"effective_pairs":3.0,"scale_ratio_std_error_scatter":7.098091089251859e-13,"scale_ratio_dilution":-0.0,"mean_difference_std_error":0.0008550714651598737,"reference_span":1.9999980013344612,"tolerance":0.0005,"resolvable":true,"span_to_resolve":null,"verdict":"resolved: ±500 ppm","scale_ratio_std_error_local":3e-12,"error_blocks":20,"drift_per_day":-0.0125,"drift_per_day_std_error":0.003,"time_shift_s":2.3,"time_shift_std_error_s":0.004,"time_shift_resolvable":true,"time_aligned":false}],"skipped":[{"element":"F","reason":"all missing"}],"cadence_note":"paired as they are"}"#;
 
 #[test]
 fn comparison_records_and_reports() {

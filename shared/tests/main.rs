@@ -4,7 +4,9 @@
 
 mod vector_support;
 
+mod comparison_coverage;
 mod comparison_through_conversion;
+mod comparison_time_shift;
 mod iaga_real_files;
 mod vector_figures;
 mod vector_fit;

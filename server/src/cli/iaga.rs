@@ -64,6 +64,16 @@ pub enum IagaCommand {
         /// likely wrong file).
         #[arg(long)]
         any_station: bool,
+        /// Fit no drift beside the scale: by default a smooth drift in time (a line, and on
+        /// records of days the curve of periods down to two days) is fitted, as two fluxgates
+        /// drift apart with their temperatures (docs/comparison.md).
+        #[arg(long)]
+        no_drift: bool,
+        /// Move the candidate by the time shift found from the data before the fit (when the
+        /// shift is resolvable: its error within a tenth of the cadence). The shift is reported
+        /// either way, per element, as `time_shift_s` and `time_shift_std_error_s`.
+        #[arg(long)]
+        align_time: bool,
     },
 }
 
@@ -84,6 +94,8 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
             candidate_resolution,
             tolerance,
             any_station,
+            no_drift,
+            align_time,
         } => {
             // Two day-long 1-second files take tens of milliseconds each to read and parse:
             // both at once.
@@ -98,6 +110,8 @@ pub fn run(args: IagaArgs) -> anyhow::Result<()> {
                 candidate_resolution: candidate_resolution.or(resolution),
                 tolerance,
                 any_station,
+                drift: !no_drift,
+                align_time,
             };
             let report =
                 compare_iaga_running(&reference, &candidate, &pairs, &precision, on_threads)?;

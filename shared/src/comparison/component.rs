@@ -3,10 +3,21 @@
 use serde::{Deserialize, Serialize};
 
 use super::ComparisonError;
+use super::blocks::{block_count, block_range, block_variance};
+use super::drift::DriftBasis;
 use super::level_order::level_order;
+use super::time_shift::{Grid, NoShift, aligned, estimate_time_shift};
 
 /// Fewer pairs than this give a line through every point and a meaningless spread.
 pub const MIN_PAIRS: usize = 3;
+
+/// Fewer pairs than this fit no drift: its terms need more than a handful of points.
+const MIN_DRIFT_PAIRS: usize = 20;
+
+/// A drift is not fitted when the reference's variance left after its own drift-like curve is
+/// below this share of its variance: a reference that only ramps cannot tell a scale from a
+/// drift.
+const DRIFT_COLLINEARITY: f64 = 1e-6;
 
 /// The tolerance on the scale ratio a calibration aims at by default: |K − 1| ≤ 5·10⁻⁴
 /// (500 ppm).
@@ -31,6 +42,20 @@ pub struct Precision {
     /// reference); by default that is refused as the likely wrong file.
     #[serde(default)]
     pub any_station: bool,
+    /// Fit a linear drift in time beside the scale and the offset (where the times are
+    /// known): two sensors drift apart by tenths of a nT a month from their temperature
+    /// coefficients, and a drift the fit leaves out goes into the scale wherever the field
+    /// trends.
+    #[serde(default = "yes")]
+    pub drift: bool,
+    /// Move the candidate by the time shift found from the data before the fit (only when
+    /// that shift is resolvable).
+    #[serde(default)]
+    pub align_time: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for Precision {
@@ -40,6 +65,8 @@ impl Default for Precision {
             candidate_resolution: None,
             tolerance: DEFAULT_TOLERANCE,
             any_station: false,
+            drift: true,
+            align_time: false,
         }
     }
 }
@@ -131,6 +158,35 @@ pub struct ComponentComparison {
     /// The verdict in words: `resolved: …` or `not resolvable from these data: …`.
     #[serde(default)]
     pub verdict: String,
+    /// The scale ratio's standard error from the lag-1 model and the rounding floor alone
+    /// (what it was before the block estimate): the stated error is never below it, and the
+    /// two differ where the residuals vary slowly (a drift).
+    #[serde(default)]
+    pub scale_ratio_std_error_local: f64,
+    /// The contiguous blocks the block estimate of the errors cut the pairs into (0: too few
+    /// pairs for one; docs/comparison.md).
+    #[serde(default)]
+    pub error_blocks: usize,
+    /// The fitted drift of `candidate − ratio · reference` (unit per day); `None` when no
+    /// drift was fitted (no times, or asked not to).
+    #[serde(default)]
+    pub drift_per_day: Option<f64>,
+    /// Its standard error.
+    #[serde(default)]
+    pub drift_per_day_std_error: Option<f64>,
+    /// The clock offset found from the data (s): positive when the candidate shows an event
+    /// later than the reference. `None` when it could not be estimated (see the verdict).
+    #[serde(default)]
+    pub time_shift_s: Option<f64>,
+    /// Its standard error (s).
+    #[serde(default)]
+    pub time_shift_std_error_s: Option<f64>,
+    /// Whether the shift's error is within a tenth of the cadence.
+    #[serde(default)]
+    pub time_shift_resolvable: bool,
+    /// Whether the candidate was moved by the time shift before the fit.
+    #[serde(default)]
+    pub time_aligned: bool,
 }
 
 impl ComponentComparison {
@@ -167,16 +223,48 @@ pub fn detect_resolution(values: &[f64]) -> f64 {
         .unwrap_or(0.0)
 }
 
-/// Compares paired values with the given resolutions and tolerance.
-///
-/// Sums are taken about the means (two passes) so that a day of observatory data, with a
-/// baseline of tens of thousands of nT and variations of a few nT, keeps its digits.
+/// Compares paired values with the given resolutions and tolerance, without their times: no
+/// drift, no time shift, blocks by position.
 pub fn compare_pairs_with(
     element: &str,
     reference: &[f64],
     candidate: &[f64],
     precision: &Precision,
 ) -> Result<ComponentComparison, ComparisonError> {
+    compare_timed(element, None, reference, candidate, precision)
+}
+
+/// Compares paired values `reference[i]`, `candidate[i]` taken at `times_s[i]` (seconds from
+/// any origin, ascending): the line `candidate = ratio · reference + offset (+ drift · t)`,
+/// its errors, and the time shift between the two.
+///
+/// Sums are taken about the means (two passes) so that a day of observatory data, with a
+/// baseline of tens of thousands of nT and variations of a few nT, keeps its digits.
+pub fn compare_timed(
+    element: &str,
+    times_s: Option<&[f64]>,
+    reference: &[f64],
+    candidate: &[f64],
+    precision: &Precision,
+) -> Result<ComponentComparison, ComparisonError> {
+    if let Some(times) = times_s {
+        if times.len() != reference.len() {
+            return Err(ComparisonError::TimesMismatch {
+                element: element.to_string(),
+                times: times.len(),
+                pairs: reference.len(),
+            });
+        }
+        if let Some(index) = times
+            .windows(2)
+            .position(|w| !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1]))
+        {
+            return Err(ComparisonError::TimesOutOfOrder {
+                element: element.to_string(),
+                index: index + 1,
+            });
+        }
+    }
     if reference.len() != candidate.len() {
         return Err(ComparisonError::LengthMismatch {
             element: element.to_string(),
@@ -214,6 +302,36 @@ pub fn compare_pairs_with(
             required: MIN_PAIRS,
         });
     }
+    let q_r = precision
+        .reference_resolution
+        .unwrap_or_else(|| detect_resolution(reference));
+    let q_c = precision
+        .candidate_resolution
+        .unwrap_or_else(|| detect_resolution(candidate));
+
+    // The clock offset first: asked to, the candidate is moved by it and compared again.
+    let shift =
+        times_s.map(|times| estimate_time_shift(times, reference, candidate, precision.drift));
+    if let (true, Some(Ok(found)), Some(times)) = (precision.align_time, &shift, times_s)
+        && found.resolvable
+        && let Some(grid) = Grid::of(times, reference, candidate)
+    {
+        let (times, reference, candidate) = aligned(&grid, times[0], found.shift_s);
+        let unaligned = Precision {
+            reference_resolution: Some(q_r),
+            candidate_resolution: Some(q_c),
+            align_time: false,
+            ..*precision
+        };
+        let mut stats = compare_timed(element, Some(&times), &reference, &candidate, &unaligned)?;
+        stats.time_shift_s = Some(found.shift_s);
+        stats.time_shift_std_error_s = Some(found.std_error_s);
+        stats.time_shift_resolvable = true;
+        stats.time_aligned = true;
+        stats.verdict = verdict(&stats, unit_of(element), None);
+        return Ok(stats);
+    }
+
     let count = n as f64;
     let mean_x = reference.iter().sum::<f64>() / count;
     let mean_y = candidate.iter().sum::<f64>() / count;
@@ -230,14 +348,60 @@ pub fn compare_pairs_with(
             pairs: n,
         });
     }
-    let scale_ratio = sxy / sxx;
+
+    // The drift: a smooth curve in time fitted beside the scale (`super::drift`). By
+    // Frisch–Waugh the scale is the slope of the candidate on the reference, both taken about
+    // their own fitted curves.
+    let basis = match times_s {
+        Some(times) if precision.drift && n >= MIN_DRIFT_PAIRS => {
+            DriftBasis::new(times).map(|basis| (basis, times))
+        }
+        _ => None,
+    };
+    let curves = basis.as_ref().map(|(basis, times)| {
+        let on_reference = basis.coefficients(times, |i| reference[i] - mean_x);
+        let on_candidate = basis.coefficients(times, |i| candidate[i] - mean_y);
+        (on_reference, on_candidate)
+    });
+    // The two curves at every time, once: every error below passes over them again.
+    let (reference_curve, candidate_curve): (Vec<f64>, Vec<f64>) = match (&basis, &curves) {
+        (Some((basis, times)), Some((on_reference, on_candidate))) => times
+            .iter()
+            .map(|&t| (basis.value(t, on_reference), basis.value(t, on_candidate)))
+            .unzip(),
+        _ => (Vec::new(), Vec::new()),
+    };
+    let reference_curve = |i: usize| reference_curve.get(i).copied().unwrap_or(0.0);
+    let candidate_curve = |i: usize| candidate_curve.get(i).copied().unwrap_or(0.0);
+    // The reference's part not explained by the drift: what the scale is measured on.
+    let lever = |i: usize| (reference[i] - mean_x) - reference_curve(i);
+    let candidate_part = |i: usize| (candidate[i] - mean_y) - candidate_curve(i);
+    let (mut sxx_partial, mut sxy_partial) = (0.0, 0.0);
+    for i in 0..n {
+        let l = lever(i);
+        sxx_partial += l * l;
+        sxy_partial += l * candidate_part(i);
+    }
+    // A reference that only moves as smoothly as a drift leaves nothing for a scale beside
+    // it: then no drift is fitted.
+    if basis.is_some() && sxx_partial <= DRIFT_COLLINEARITY * sxx {
+        let no_drift = Precision {
+            drift: false,
+            reference_resolution: Some(q_r),
+            candidate_resolution: Some(q_c),
+            ..*precision
+        };
+        return compare_timed(element, times_s, reference, candidate, &no_drift);
+    }
+    let scale_ratio = sxy_partial / sxx_partial;
+    // The intercept: the mean of candidate − ratio · reference over the record.
     let offset = mean_y - scale_ratio * mean_x;
     // Differences about their mean: mean_y − mean_x, computed from the centred values.
     let mean_difference = mean_y - mean_x;
     // The errors about the means, recomputed where needed rather than stored: a day's
     // comparison then holds no more than its two series.
     let difference = |i: usize| (candidate[i] - mean_y) - (reference[i] - mean_x);
-    let residual = |i: usize| (candidate[i] - mean_y) - scale_ratio * (reference[i] - mean_x);
+    let residual = |i: usize| candidate_part(i) - scale_ratio * lever(i);
     let sdd: f64 = (0..n).map(|i| difference(i) * difference(i)).sum();
     let residual_squares: f64 = (0..n).map(|i| residual(i) * residual(i)).sum();
     // A flat candidate has no correlation to speak of (not 0, which would read as "unrelated").
@@ -247,33 +411,52 @@ pub fn compare_pairs_with(
         Some(sxy / (sxx.sqrt() * syy.sqrt()))
     };
 
-    let q_r = precision
-        .reference_resolution
-        .unwrap_or_else(|| detect_resolution(reference));
-    let q_c = precision
-        .candidate_resolution
-        .unwrap_or_else(|| detect_resolution(candidate));
     let reference_order = level_order(reference, q_r);
 
-    // The slope: scatter (inflated for correlation) or the rounding floor, whichever is more.
-    let residual_variance = residual_squares / (count - 2.0);
+    // The slope: scatter (inflated for correlation), the block estimate or the rounding
+    // floor, whichever is most.
+    let parameters = 1.0 + basis.as_ref().map_or(1.0, |(b, _)| b.columns() as f64);
+    let residual_variance = residual_squares / (count - parameters);
     let inflation = correlation_inflation(n, residual, &reference_order);
     let rounding_variance = (q_c * q_c + scale_ratio * scale_ratio * q_r * q_r) / 12.0;
     // Equal rounded values share one rounding error (a sensor standing still reads the same
     // value many times): the floor counts each group of equal values once, with its weight.
     let candidate_order = level_order(candidate, q_c);
-    let candidate_groups = RoundingGroups::of(candidate, &candidate_order, q_c, mean_x, reference);
-    let reference_groups = RoundingGroups::of(reference, &reference_order, q_r, mean_x, reference);
+    let candidate_groups = RoundingGroups::of(candidate, &candidate_order, q_c, &lever);
+    let reference_groups = RoundingGroups::of(reference, &reference_order, q_r, &lever);
     let slope_floor = (q_c * q_c * candidate_groups.leverage
         + scale_ratio * scale_ratio * q_r * q_r * reference_groups.leverage)
         / 12.0
-        / (sxx * sxx);
-    let slope_scatter = residual_variance * inflation / sxx;
-    let scatter_governs = slope_scatter > slope_floor;
-    let scale_ratio_dilution = -scale_ratio * count * (q_r * q_r / 12.0) / sxx;
-    let statistical = slope_scatter.max(slope_floor).sqrt();
+        / (sxx_partial * sxx_partial);
+    let slope_scatter = residual_variance * inflation / sxx_partial;
+    let slope_blocks = block_variance(n, |i| lever(i) * residual(i))
+        .map_or(0.0, |v| v / (sxx_partial * sxx_partial));
+    let slope_correlated = slope_scatter.max(slope_blocks);
+    let scale_ratio_dilution = -scale_ratio * count * (q_r * q_r / 12.0) / sxx_partial;
+    let statistical = slope_correlated.max(slope_floor).sqrt();
     let scale_ratio_std_error = statistical.hypot(scale_ratio_dilution);
+    let scale_ratio_std_error_local = slope_scatter
+        .max(slope_floor)
+        .sqrt()
+        .hypot(scale_ratio_dilution);
 
+    // The drift's linear part and its error, from the full regression on the curve and the
+    // reference (the same two estimates as the scale's).
+    let drift_fit = match (&basis, &curves) {
+        (Some((basis, times)), Some((on_reference, on_candidate))) => {
+            let drift = on_candidate - on_reference * scale_ratio;
+            let error = drift_slope_error(
+                basis,
+                times,
+                (on_reference, sxx),
+                |i| reference[i] - mean_x,
+                residual,
+                residual_variance * inflation,
+            );
+            Some((basis.slope_per_day(&drift), error))
+        }
+        _ => None,
+    };
     // The mean difference: the same, about the mean.
     let difference_variance = sdd / (count - 1.0);
     let difference_inflation = correlation_inflation(n, difference, &reference_order);
@@ -281,7 +464,9 @@ pub fn compare_pairs_with(
         + q_r * q_r * reference_groups.multiplicity)
         / 12.0
         / (count * count);
+    let mean_blocks = block_variance(n, difference).map_or(0.0, |v| v / (count * count));
     let mean_difference_std_error = (difference_variance * difference_inflation / count)
+        .max(mean_blocks)
         .max(mean_floor)
         .sqrt();
 
@@ -299,6 +484,8 @@ pub fn compare_pairs_with(
         scale_ratio_dilution.abs(),
         tolerance,
     );
+    let found_shift = shift.as_ref().and_then(|s| s.as_ref().ok());
+    let no_shift = shift.as_ref().and_then(|s| s.as_ref().err());
     let mut stats = ComponentComparison {
         pairs: n,
         mean_difference,
@@ -311,15 +498,16 @@ pub fn compare_pairs_with(
         reference_resolution: q_r,
         candidate_resolution: q_c,
         rounding_noise: rounding_variance.sqrt(),
-        effective_pairs: if scatter_governs {
-            count / inflation
+        effective_pairs: if slope_correlated > slope_floor {
+            // As many independent points as would give the stated error from the scatter.
+            (count * (residual_variance / sxx_partial) / slope_correlated).min(count)
         } else if slope_floor > 0.0 {
             // As many independent points as would give the floor's error.
-            (count * rounding_variance / sxx / slope_floor).min(count)
+            (count * rounding_variance / sxx_partial / slope_floor).min(count)
         } else {
             count
         },
-        scale_ratio_std_error_scatter: (residual_variance / sxx).sqrt(),
+        scale_ratio_std_error_scatter: (residual_variance / sxx_partial).sqrt(),
         scale_ratio_dilution,
         mean_difference_std_error,
         reference_span,
@@ -327,8 +515,16 @@ pub fn compare_pairs_with(
         resolvable,
         span_to_resolve,
         verdict: String::new(),
+        scale_ratio_std_error_local,
+        error_blocks: block_count(n).unwrap_or(0),
+        drift_per_day: drift_fit.map(|(slope, _)| slope),
+        drift_per_day_std_error: drift_fit.and_then(|(_, error)| error),
+        time_shift_s: found_shift.map(|s| s.shift_s),
+        time_shift_std_error_s: found_shift.map(|s| s.std_error_s),
+        time_shift_resolvable: found_shift.is_some_and(|s| s.resolvable),
+        time_aligned: false,
     };
-    stats.verdict = verdict(&stats, unit_of(element));
+    stats.verdict = verdict(&stats, unit_of(element), no_shift);
     Ok(stats)
 }
 
@@ -343,7 +539,56 @@ fn unit_of(element: &str) -> &'static str {
     }
 }
 
-fn verdict(stats: &ComponentComparison, unit: &str) -> String {
+/// The verdict: the scale's words, then the drift's and the time shift's (`no_shift`: why
+/// none was estimated, when times were given).
+fn verdict(stats: &ComponentComparison, unit: &str, no_shift: Option<&NoShift>) -> String {
+    let mut words = scale_verdict(stats, unit);
+    if let (Some(drift), Some(error)) = (stats.drift_per_day, stats.drift_per_day_std_error) {
+        words.push_str(&format!(
+            "; a drift of {}{unit} ± {}{unit} a day was fitted beside it",
+            signed(drift),
+            significant(error)
+        ));
+    }
+    match (stats.time_shift_s, stats.time_shift_std_error_s) {
+        (Some(shift), Some(error)) => {
+            let later = if shift >= 0.0 { "later" } else { "earlier" };
+            let measured = format!("{:.2} s ± {:.2} s", shift.abs(), error);
+            words.push_str(&if stats.time_aligned {
+                format!(
+                    "; the candidate shows events {measured} {later} than the reference (time \
+                     shift, standard error) and was moved by it before the fit"
+                )
+            } else if stats.time_shift_resolvable {
+                format!(
+                    "; the candidate shows events {measured} {later} than the reference (time \
+                     shift, standard error)"
+                )
+            } else {
+                format!(
+                    "; a time shift is not resolvable from these data: {} s ± {:.2} s, an \
+                     error above a tenth of the cadence",
+                    signed(shift),
+                    error
+                )
+            });
+        }
+        _ => {
+            if let Some(reason) = no_shift {
+                words.push_str(&format!("; no time shift could be estimated: {reason}"));
+            }
+        }
+    }
+    words
+}
+
+/// A number to three significant digits with its sign (− as the minus sign).
+fn signed(value: f64) -> String {
+    let sign = if value < 0.0 { "−" } else { "+" };
+    format!("{sign}{}", significant(value.abs()))
+}
+
+fn scale_verdict(stats: &ComponentComparison, unit: &str) -> String {
     let ppm = |ratio: f64| format!("{:.0} ppm", ratio * 1e6);
     let error = stats.scale_ratio_std_error;
     let tolerance = ppm(stats.tolerance);
@@ -409,6 +654,66 @@ fn span_for_error(span: f64, statistical: f64, dilution: f64, tolerance: f64) ->
     Some(1.0 / z.sqrt())
 }
 
+/// The standard error of the drift's slope (unit per day, the least-squares slope of the
+/// fitted curve over the record): from the regression of the candidate on the drift's basis
+/// and the reference (`centred_reference`), the larger of the lag-1 model's
+/// `scatter_variance · (XᵀX)⁻¹` and the block sandwich `(XᵀX)⁻¹ · Σ_b s_b s_bᵀ · (XᵀX)⁻¹`
+/// (`s_b` the block sums of `X_i·e_i`), carried to the slope by its weights.
+fn drift_slope_error(
+    basis: &DriftBasis,
+    times_s: &[f64],
+    (reference_on_basis, sxx): (&nalgebra::DVector<f64>, f64),
+    centred_reference: impl Fn(usize) -> f64,
+    residual: impl Fn(usize) -> f64,
+    scatter_variance: f64,
+) -> Option<f64> {
+    use nalgebra::{DMatrix, DVector};
+    let drift_columns = basis.columns();
+    let columns = drift_columns + 1;
+    let n = times_s.len();
+    let regressors = |i: usize, x: &mut [f64]| {
+        let row = basis.row(times_s[i]);
+        x[..drift_columns].copy_from_slice(&row[..drift_columns]);
+        x[drift_columns] = centred_reference(i);
+    };
+    let mut x = vec![0.0; columns];
+    // XᵀX from what the fit already has: ZᵀZ, Zᵀx = ZᵀZ·(the reference's curve), xᵀx.
+    let gram = basis.gram();
+    let basis_on_reference = gram * reference_on_basis;
+    let mut normal = DMatrix::<f64>::zeros(columns, columns);
+    normal
+        .view_mut((0, 0), (drift_columns, drift_columns))
+        .copy_from(gram);
+    for a in 0..drift_columns {
+        normal[(a, drift_columns)] = basis_on_reference[a];
+        normal[(drift_columns, a)] = basis_on_reference[a];
+    }
+    normal[(drift_columns, drift_columns)] = sxx;
+    let inverse = normal.try_inverse()?;
+    let mut weights = DVector::<f64>::zeros(columns);
+    weights
+        .rows_mut(0, drift_columns)
+        .copy_from(&basis.slope_weights_per_day());
+    let through = &inverse * &weights;
+    let local = scatter_variance * weights.dot(&through);
+    let blocks = block_count(n).map_or(0.0, |blocks| {
+        let mut spread = 0.0;
+        for b in 0..blocks {
+            let mut sum = DVector::<f64>::zeros(columns);
+            for i in block_range(n, blocks, b) {
+                regressors(i, &mut x);
+                let e = residual(i);
+                for (s, v) in sum.iter_mut().zip(&x) {
+                    *s += v * e;
+                }
+            }
+            spread += through.dot(&sum).powi(2);
+        }
+        spread * blocks as f64 / (blocks as f64 - 1.0)
+    });
+    Some(local.max(blocks).sqrt())
+}
+
 /// The points that share a rounding error: those whose values are equal after rounding to
 /// `q`. For the slope, a group weighs `(Σ_g (x_i − x̄))²`, the square of its summed leverage
 /// on the reference; for the mean, `n_g²`. With every value distinct these are `Sxx` and `n`,
@@ -423,15 +728,9 @@ struct RoundingGroups {
 
 impl RoundingGroups {
     /// The groups of `values` rounded to `q`; `order` lists the indices of `values` in
-    /// increasing value (so that equal values are neighbours), `reference` gives each point's
-    /// leverage about `mean_x`.
-    fn of(
-        values: &[f64],
-        order: &[usize],
-        q: f64,
-        mean_x: f64,
-        reference: &[f64],
-    ) -> RoundingGroups {
+    /// increasing value (so that equal values are neighbours), `lever` gives each point's
+    /// leverage on the scale (its reference value about the mean, less the drift's part).
+    fn of(values: &[f64], order: &[usize], q: f64, lever: &dyn Fn(usize) -> f64) -> RoundingGroups {
         let mut sum = RoundingGroups {
             leverage: 0.0,
             multiplicity: 0.0,
@@ -443,7 +742,7 @@ impl RoundingGroups {
         for &i in order {
             // Values are finite and the grid is one they sit on: the step count fits an i64.
             let step = (values[i] / q).round() as i64;
-            let dx = reference[i] - mean_x;
+            let dx = lever(i);
             current = match current {
                 Some((s, leverage, n)) if s == step => Some((s, leverage + dx, n + 1.0)),
                 Some((_, leverage, n)) => {
@@ -659,7 +958,7 @@ mod tests {
                 reference_resolution: Some(0.01),
                 candidate_resolution: Some(0.01),
                 tolerance: DEFAULT_TOLERANCE,
-                any_station: false,
+                ..Precision::default()
             },
         )
         .expect("comparison");
@@ -709,7 +1008,7 @@ mod tests {
             reference_resolution: r,
             candidate_resolution: None,
             tolerance: t,
-            any_station: false,
+            ..Precision::default()
         };
         assert_eq!(
             compare_pairs_with("H", &x, &x, &precision(None, 0.0)).map_err(|e| e.to_string()),
@@ -921,5 +1220,51 @@ mod tests {
             prop_assert!((c.offset - offset).abs() < 1e-9 * (1.0 + baseline.abs()) * 10.0);
             prop_assert!(c.fit_rms < 1e-6);
         }
+    }
+}
+
+#[cfg(test)]
+mod drift_tests {
+    use super::*;
+
+    #[test]
+    fn a_smooth_drift_leaves_the_scale_exact() {
+        // Thirty days of minutes: a daily wave, a storm and a slow trend in the reference; the
+        // candidate adds a curved drift of half a nT.
+        let times: Vec<f64> = (0..43_200).map(|i| i as f64 * 60.0).collect();
+        let reference: Vec<f64> = times
+            .iter()
+            .map(|&t| {
+                let d = t / 86_400.0;
+                20_000.0 + 20.0 * (std::f64::consts::TAU * d).sin()
+                    - 80.0 * (-(d - 12.0).powi(2) / 2.0).exp()
+                    + 0.1 * d
+            })
+            .collect();
+        let candidate: Vec<f64> = times
+            .iter()
+            .zip(&reference)
+            .map(|(&t, &x)| {
+                let d = t / 86_400.0;
+                1.0004 * x - 3.0 + 0.5 * (d / 30.0) - 0.4 * (d / 30.0).powi(2)
+            })
+            .collect();
+        let c = compare_timed(
+            "H",
+            Some(&times),
+            &reference,
+            &candidate,
+            &Precision::default(),
+        )
+        .expect("comparison");
+        // The curve is not the drift's polynomial, but close enough for a tenth of a ppm.
+        assert!((c.scale_ratio - 1.0004).abs() < 1e-7, "{}", c.scale_ratio);
+        let plain = compare_pairs_with("H", &reference, &candidate, &Precision::default())
+            .expect("comparison");
+        assert!(
+            (plain.scale_ratio - 1.0004).abs() > 1e-6,
+            "{}",
+            plain.scale_ratio
+        );
     }
 }

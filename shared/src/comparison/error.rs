@@ -31,6 +31,16 @@ pub enum ComparisonError {
         reference: usize,
         candidate: usize,
     },
+    #[error("{element}: {times} times were given for {pairs} pairs")]
+    TimesMismatch {
+        element: String,
+        times: usize,
+        pairs: usize,
+    },
+    #[error(
+        "{element}: time {index} is not after the one before it (the pairs must be in time order, once each)"
+    )]
+    TimesOutOfOrder { element: String, index: usize },
     #[error("the {series} file has no element {element} (its elements are {available})")]
     UnknownElement {
         series: &'static str,

@@ -20,11 +20,14 @@
 //! time, [`cadence`] filters a 1-second file to minutes before it meets a 1-minute one, [`report`] compares two IAGA-2002 files element by element.
 
 pub mod align;
+mod blocks;
 pub mod cadence;
 pub mod component;
+mod drift;
 mod error;
 mod level_order;
 pub mod report;
+pub mod time_shift;
 
 pub use align::{TimedValue, pair_by_time};
 pub use cadence::{
@@ -32,7 +35,7 @@ pub use cadence::{
 };
 pub use component::{
     ComponentComparison, DEFAULT_TOLERANCE, Precision, compare_pairs, compare_pairs_with,
-    detect_resolution,
+    compare_timed, detect_resolution,
 };
 pub use error::ComparisonError;
 pub use report::{
@@ -40,3 +43,4 @@ pub use report::{
     SkippedElement, compare_iaga, compare_iaga_running, compare_iaga_with, one_after_another,
     paired_series,
 };
+pub use time_shift::{NoShift, TimeShift, estimate_time_shift};

@@ -5,7 +5,7 @@ use chrono::{DateTime, NaiveDateTime, Utc};
 use serde::{Deserialize, Serialize};
 
 use super::cadence::at_common_cadence;
-use super::component::{ComponentComparison, Precision, compare_pairs_with};
+use super::component::{ComponentComparison, Precision, compare_timed};
 use super::error::ComparisonError;
 use crate::iaga::IagaFile;
 
@@ -159,14 +159,22 @@ impl ElementJob<'_> {
             .len()
             .min(self.candidate.records.len());
         let (mut x, mut y) = (Vec::with_capacity(capacity), Vec::with_capacity(capacity));
+        let mut t = Vec::with_capacity(capacity);
+        let mut origin = None;
         both_present(
             self.reference,
             self.candidate,
             self.column_r,
             self.column_c,
-            |_, r, c| {
-                x.push(r);
-                y.push(c);
+            |time, r, c| {
+                let origin = *origin.get_or_insert(time);
+                let seconds = (time - origin).as_seconds_f64();
+                // A time stamp repeated in both files pairs once.
+                if t.last().is_none_or(|&last| seconds > last) {
+                    t.push(seconds);
+                    x.push(r);
+                    y.push(c);
+                }
             },
         );
         let precision = Precision {
@@ -180,12 +188,13 @@ impl ElementJob<'_> {
                 .or_else(|| Some(column_resolution(self.candidate, self.column_c))),
             ..self.precision
         };
-        let result =
-            compare_pairs_with(&self.name, &x, &y, &precision).map(|stats| ElementComparison {
+        let result = compare_timed(&self.name, Some(&t), &x, &y, &precision).map(|stats| {
+            ElementComparison {
                 reference_element: self.reference.header.elements[self.column_r].clone(),
                 candidate_element: self.candidate.header.elements[self.column_c].clone(),
                 stats,
-            });
+            }
+        });
         ElementOutcome {
             name: self.name,
             result,

@@ -1,0 +1,512 @@
+//! The clock offset between the two instruments, found from the data: the lag that best
+//! aligns the candidate's variations with the reference's.
+//!
+//! Sign: positive when the candidate's file shows an event later than the reference's — a
+//! candidate that writes the field of time `t` at `t + 2.3 s` has a shift of `+2.3 s`. In
+//! samples, `c[k] = K·r(k − f) + a + b·t + e`.
+//!
+//! How. The series are laid on their common grid (one cadence). A coarse search takes the
+//! whole-sample lag, within ±[`MAX_LAG`] samples, whose first differences correlate best. The
+//! fraction is then the root of `γ(f)`: the coefficient of the reference's derivative
+//! `d = (r(k−f+1) − r(k−f−1))/2` in the least-squares fit of `c[k]` on `1, t, r(k−f), d`, the
+//! reference read between samples by a windowed sinc ([`interpolate`]). Where `f` is the true shift the
+//! residual holds no derivative left and `γ = 0`; elsewhere `γ ≈ K·λ·(f − f_true)`, with
+//! `λ ≤ 1` the share of the derivative's variance that is signal rather than rounding. The
+//! root does not depend on `λ`; its error does, so the error is found from the measured slope
+//! `g = dγ/df` at the root: `σ_f = σ_γ / |g|`, where `σ_γ` is the block estimate
+//! ([`super::blocks`]) widened for its twenty blocks by Student's t (±2 of it covers 95 %), or the
+//! lag-1 model's on a record too short for blocks.
+//!
+//! Both series are first passed twice through the same binomial filter `[1, 4, 6, 4, 1]/16`. A
+//! filter applied to both keeps the delay between them; it takes away the content near the
+//! Nyquist frequency, where a delay between samples is not defined by the samples: on
+//! one-second data, interpolators that all pass for good disagree there by a hundredth of a
+//! second, twice the shift's statistical error.
+//!
+//! A shift whose error exceeds a tenth of the cadence is not resolvable from these data (a
+//! quiet day): it is reported with its error and the words, and never used to align.
+
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use super::blocks::{block_count, block_range};
+
+/// The whole-sample lags searched either side of zero.
+pub const MAX_LAG: i64 = 10;
+/// A shift is resolvable when its standard error is at most this share of the cadence.
+pub const RESOLVABLE_SHARE: f64 = 0.1;
+
+/// What the data say about the clock offset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TimeShift {
+    /// The shift (s), positive when the candidate shows events later.
+    pub shift_s: f64,
+    /// Its standard error (s).
+    pub std_error_s: f64,
+    /// The common cadence of the two series (s).
+    pub cadence_s: f64,
+    /// `std_error_s ≤ cadence_s / 10`.
+    pub resolvable: bool,
+}
+
+/// Two series on one grid of `cadence_s`: `None` where a series has no value.
+pub(crate) struct Grid {
+    pub(crate) cadence_s: f64,
+    pub(crate) reference: Vec<Option<f64>>,
+    pub(crate) candidate: Vec<Option<f64>>,
+}
+
+/// The longest grid laid out (a year of seconds): beyond, no estimate.
+const MAX_GRID: usize = 40_000_000;
+
+impl Grid {
+    /// The pairs at `times_s` (ascending) on their grid: the cadence is the smallest step
+    /// between successive times; every time must sit on it, or there is no grid.
+    pub(crate) fn of(times_s: &[f64], reference: &[f64], candidate: &[f64]) -> Option<Grid> {
+        let cadence_s = times_s
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&d| d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        if !cadence_s.is_finite() {
+            return None;
+        }
+        let start = *times_s.first()?;
+        let steps = |t: f64| -> Option<usize> {
+            let k = (t - start) / cadence_s;
+            let whole = k.round();
+            ((k - whole).abs() <= 1e-6 * whole.abs().max(1.0)).then_some(whole as usize)
+        };
+        let len = steps(*times_s.last()?)? + 1;
+        if len > MAX_GRID {
+            return None;
+        }
+        let mut grid = Grid {
+            cadence_s,
+            reference: vec![None; len],
+            candidate: vec![None; len],
+        };
+        for (i, &t) in times_s.iter().enumerate() {
+            let k = steps(t)?;
+            grid.reference[k] = Some(reference[i]);
+            grid.candidate[k] = Some(candidate[i]);
+        }
+        Some(grid)
+    }
+}
+
+/// Samples either side of a point the interpolation reads.
+pub const INTERPOLATION_HALF_WIDTH: i64 = 8;
+
+/// The value of `series` at the fractional index `u`, by a Hann-windowed sinc over the
+/// [`INTERPOLATION_HALF_WIDTH`] samples either side (weights normalised to sum to one; exact at
+/// whole indices); `None` without all of them. A delay of a band-limited signal is a sinc
+/// interpolation; a cubic through four samples, tried first, lags by a percent of the shift on
+/// one-second data filtered at 0.3 Hz, more than the shift's statistical error.
+#[cfg(test)]
+pub(crate) fn interpolate(series: &[Option<f64>], u: f64) -> Option<f64> {
+    Fraction::of(u).read(series, u.floor() as i64)
+}
+
+/// The interpolation's weights for one fractional part: every point of a fit at one shift
+/// reads the series at the same fraction, so the weights are computed once per fit.
+pub(crate) struct Fraction {
+    /// `None`: a whole index, read as it is.
+    weights: Option<[f64; 2 * INTERPOLATION_HALF_WIDTH as usize]>,
+}
+
+impl Fraction {
+    /// The weights for reading at `i + (u − ⌊u⌋)`.
+    pub(crate) fn of(u: f64) -> Fraction {
+        let s = u - u.floor();
+        if s == 0.0 {
+            return Fraction { weights: None };
+        }
+        let half = INTERPOLATION_HALF_WIDTH as f64;
+        let mut weights = [0.0; 2 * INTERPOLATION_HALF_WIDTH as usize];
+        for (n, w) in weights.iter_mut().enumerate() {
+            // Tap n is the sample at offset n − half + 1 from the floor.
+            let x = s - (n as f64 - half + 1.0);
+            let p = std::f64::consts::PI * x;
+            let window = 0.5 * (1.0 + (std::f64::consts::PI * x / half).cos());
+            *w = p.sin() / p * window;
+        }
+        let sum: f64 = weights.iter().sum();
+        for w in &mut weights {
+            *w /= sum;
+        }
+        Fraction {
+            weights: Some(weights),
+        }
+    }
+
+    /// The series read at `floor + fraction`; `None` without every sample the taps need.
+    pub(crate) fn read(&self, series: &[Option<f64>], floor: i64) -> Option<f64> {
+        let at = |j: i64| -> Option<f64> {
+            usize::try_from(j)
+                .ok()
+                .and_then(|j| series.get(j).copied().flatten())
+        };
+        let Some(weights) = &self.weights else {
+            return at(floor);
+        };
+        let first = floor - INTERPOLATION_HALF_WIDTH + 1;
+        let mut sum = 0.0;
+        for (n, w) in weights.iter().enumerate() {
+            sum += w * at(first + n as i64)?;
+        }
+        Some(sum)
+    }
+}
+
+/// The regressors of one point of the fit at shift `f`: `1, t (days), r(k−f) − r̄, d`.
+struct Point {
+    k: usize,
+    regressors: SVector<f64, 4>,
+    value: f64,
+}
+
+/// The fit of `c[k]` on `1, t, r(k − f), d` over the points where all are known.
+struct Fit {
+    points: Vec<Point>,
+    inverse: SMatrix<f64, 4, 4>,
+    coefficients: SVector<f64, 4>,
+}
+
+impl Fit {
+    fn at(grid: &Grid, f: f64, level: (f64, f64), drift: bool) -> Option<Fit> {
+        let n = grid.candidate.len();
+        let days = grid.cadence_s / 86_400.0;
+        let middle = n as f64 / 2.0;
+        let mut points = Vec::with_capacity(n);
+        let fraction = Fraction::of(-f);
+        let whole = (-f).floor() as i64;
+        for (k, c) in grid.candidate.iter().enumerate() {
+            let Some(c) = c else { continue };
+            let floor = k as i64 + whole;
+            let (Some(x), Some(before), Some(after)) = (
+                fraction.read(&grid.reference, floor),
+                fraction.read(&grid.reference, floor - 1),
+                fraction.read(&grid.reference, floor + 1),
+            ) else {
+                continue;
+            };
+            let t = if drift {
+                (k as f64 - middle) * days
+            } else {
+                0.0
+            };
+            points.push(Point {
+                k,
+                regressors: SVector::<f64, 4>::new(1.0, t, x - level.0, (after - before) / 2.0),
+                value: c - level.1,
+            });
+        }
+        let mut normal = SMatrix::<f64, 4, 4>::zeros();
+        let mut right = SVector::<f64, 4>::zeros();
+        for p in &points {
+            normal += p.regressors * p.regressors.transpose();
+            right += p.regressors * p.value;
+        }
+        if !drift {
+            // The time column is all zero: keep the system regular without it.
+            normal[(1, 1)] = 1.0;
+        }
+        let inverse = normal.try_inverse()?;
+        let coefficients = inverse * right;
+        coefficients.iter().all(|c| c.is_finite()).then_some(Fit {
+            points,
+            inverse,
+            coefficients,
+        })
+    }
+
+    /// The derivative's coefficient.
+    fn gamma(&self) -> f64 {
+        self.coefficients[3]
+    }
+
+    fn scale(&self) -> f64 {
+        self.coefficients[2]
+    }
+
+    /// The standard error of γ: the larger of the lag-1 model's and the blocks'.
+    fn gamma_std_error(&self) -> f64 {
+        let residual = |p: &Point| p.value - p.regressors.dot(&self.coefficients);
+        let n = self.points.len();
+        let squares: f64 = self.points.iter().map(|p| residual(p).powi(2)).sum();
+        let variance = squares / (n as f64 - 4.0).max(1.0);
+        let mut lagged = 0.0;
+        for w in self.points.windows(2) {
+            if w[1].k == w[0].k + 1 {
+                lagged += residual(&w[0]) * residual(&w[1]);
+            }
+        }
+        let rho = if squares > 0.0 {
+            (lagged / squares).clamp(0.0, 0.99)
+        } else {
+            0.0
+        };
+        let local = variance * (1.0 + rho) / (1.0 - rho) * self.inverse[(3, 3)];
+        let blocks = block_count(n).map(|blocks| {
+            let mut meat = SMatrix::<f64, 4, 4>::zeros();
+            for b in 0..blocks {
+                let sum: SVector<f64, 4> = self.points[block_range(n, blocks, b)]
+                    .iter()
+                    .map(|p| p.regressors * residual(p))
+                    .sum();
+                meat += sum * sum.transpose();
+            }
+            let sandwich = self.inverse * meat * self.inverse;
+            sandwich[(3, 3)] * blocks as f64 / (blocks as f64 - 1.0)
+        });
+        // The smoothing correlates neighbouring residuals in a way the lag-1 model overstates;
+        // the blocks see it as it is. Where there are too few for blocks, the lag-1 model.
+        match blocks {
+            Some(variance) => variance.sqrt() * student_factor(block_count(n).unwrap_or(0)),
+            None => local.sqrt(),
+        }
+    }
+}
+
+/// The whole-sample lag, within ±[`MAX_LAG`], whose first differences correlate best, with
+/// that correlation.
+fn coarse_lag(grid: &Grid) -> Option<(i64, f64)> {
+    let n = grid.candidate.len() as i64;
+    let diff = |series: &[Option<f64>], k: i64| -> Option<f64> {
+        let at = |j: i64| {
+            usize::try_from(j)
+                .ok()
+                .and_then(|j| series.get(j).copied().flatten())
+        };
+        Some(at(k)? - at(k - 1)?)
+    };
+    let most = MAX_LAG.min(n / 10);
+    let mut best: Option<(i64, f64)> = None;
+    for lag in -most..=most {
+        let (mut cc, mut c2, mut r2) = (0.0, 0.0, 0.0);
+        for k in 1..n {
+            if let (Some(dc), Some(dr)) = (diff(&grid.candidate, k), diff(&grid.reference, k - lag))
+            {
+                cc += dc * dr;
+                c2 += dc * dc;
+                r2 += dr * dr;
+            }
+        }
+        let correlation = cc / (c2 * r2).sqrt();
+        if correlation.is_finite() && best.is_none_or(|(_, b)| correlation > b) {
+            best = Some((lag, correlation));
+        }
+    }
+    best
+}
+
+/// How much wider than a normal one a standard error from `blocks` block sums must be for ±2 of
+/// it to cover 95 %: Student's t at 97.5 % with `blocks − 1` degrees of freedom over 1.96.
+fn student_factor(blocks: usize) -> f64 {
+    const T_975: [f64; 16] = [
+        2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+        2.110, 2.101, 2.093,
+    ];
+    let dof = blocks.saturating_sub(1).clamp(4, 19);
+    T_975[dof - 4] / 1.96
+}
+
+/// Why no shift could be estimated.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum NoShift {
+    /// The times do not sit on one grid.
+    Irregular,
+    /// The variations of the two series do not correlate (or one does not vary).
+    Uncorrelated,
+    /// The fit failed (too few points with neighbours).
+    TooFew,
+}
+
+impl std::fmt::Display for NoShift {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            NoShift::Irregular => "the times are not on one cadence",
+            NoShift::Uncorrelated => "the two series' variations do not correlate",
+            NoShift::TooFew => "too few consecutive samples",
+        })
+    }
+}
+
+/// The shift between `candidate` and `reference` paired at `times_s` (s, ascending), with a
+/// linear drift in the fit when `drift`.
+pub fn estimate_time_shift(
+    times_s: &[f64],
+    reference: &[f64],
+    candidate: &[f64],
+    drift: bool,
+) -> Result<TimeShift, NoShift> {
+    let grid = Grid::of(times_s, reference, candidate).ok_or(NoShift::Irregular)?;
+    estimate_on_grid(&grid, drift)
+}
+
+/// `series` through the binomial filter `[1, 4, 6, 4, 1]/16` (`None` where a neighbour is
+/// missing): the same symmetric filter on both series keeps the delay between them and takes
+/// away the content near the Nyquist frequency, where a delay between samples is not defined
+/// by the samples (interpolators disagree there by hundredths of a sample).
+fn smoothed(series: &[Option<f64>]) -> Vec<Option<f64>> {
+    const WEIGHTS: [f64; 5] = [1.0, 4.0, 6.0, 4.0, 1.0];
+    (0..series.len())
+        .map(|k| {
+            let mut sum = 0.0;
+            for (j, w) in WEIGHTS.iter().enumerate() {
+                let index = (k + j).checked_sub(2)?;
+                sum += w * (*series.get(index)?)?;
+            }
+            Some(sum / 16.0)
+        })
+        .collect()
+}
+
+pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, NoShift> {
+    // Twice: the response falls to 6 % at a quarter of the sampling rate.
+    let grid = &Grid {
+        cadence_s: grid.cadence_s,
+        reference: smoothed(&smoothed(&grid.reference)),
+        candidate: smoothed(&smoothed(&grid.candidate)),
+    };
+    let (lag, correlation) = coarse_lag(grid).ok_or(NoShift::Uncorrelated)?;
+    if correlation <= 0.1 {
+        return Err(NoShift::Uncorrelated);
+    }
+    let mean = |s: &[Option<f64>]| {
+        let (sum, count) = s
+            .iter()
+            .flatten()
+            .fold((0.0, 0usize), |(a, n), v| (a + v, n + 1));
+        sum / count.max(1) as f64
+    };
+    let level = (mean(&grid.reference), mean(&grid.candidate));
+    let fit = |f: f64| Fit::at(grid, f, level, drift).filter(|fit| fit.points.len() > 8);
+    // Newton steps with the measured slope of γ (the secant), within a sample of the lag.
+    let (low, high) = (lag as f64 - 1.5, lag as f64 + 1.5);
+    let mut f = lag as f64;
+    let mut current = fit(f).ok_or(NoShift::TooFew)?;
+    let mut slope = current.scale();
+    for _ in 0..40 {
+        if slope == 0.0 || !slope.is_finite() {
+            break;
+        }
+        let next = (f - current.gamma() / slope).clamp(low, high);
+        if (next - f).abs() < 1e-6 {
+            break;
+        }
+        let moved = fit(next).ok_or(NoShift::TooFew)?;
+        let measured = (moved.gamma() - current.gamma()) / (next - f);
+        if measured.is_finite() && measured != 0.0 {
+            slope = measured;
+        }
+        f = next;
+        current = moved;
+    }
+    // The slope at the root, measured across it, and the error of γ there.
+    let h = 0.05;
+    let (before, after) = (
+        fit(f - h).ok_or(NoShift::TooFew)?,
+        fit(f + h).ok_or(NoShift::TooFew)?,
+    );
+    let g = (after.gamma() - before.gamma()) / (2.0 * h);
+    let std_error = current.gamma_std_error() / g.abs();
+    let cadence_s = grid.cadence_s;
+    let std_error_s = if std_error.is_finite() {
+        std_error * cadence_s
+    } else {
+        f64::INFINITY
+    };
+    Ok(TimeShift {
+        shift_s: f * cadence_s,
+        std_error_s,
+        cadence_s,
+        resolvable: std_error_s <= RESOLVABLE_SHARE * cadence_s && g > 0.0,
+    })
+}
+
+/// `candidate` moved earlier by `shift_s` and read at the reference's times: the pairs
+/// `(time, reference, aligned candidate)` where the candidate has the neighbours the
+/// interpolation needs.
+pub(crate) fn aligned(grid: &Grid, start_s: f64, shift_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let f = shift_s / grid.cadence_s;
+    let fraction = Fraction::of(f);
+    let whole = f.floor() as i64;
+    let (mut times, mut reference, mut candidate) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, r) in grid.reference.iter().enumerate() {
+        if let (Some(r), Some(c)) = (r, fraction.read(&grid.candidate, k as i64 + whole)) {
+            times.push(start_s + k as f64 * grid.cadence_s);
+            reference.push(*r);
+            candidate.push(c);
+        }
+    }
+    (times, reference, candidate)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field with variations on many scales, sampled at whole seconds.
+    fn field(t: f64) -> f64 {
+        20_000.0 + 5.0 * (t / 700.0).sin() + 2.0 * (t / 97.0).cos() + 0.7 * (t / 13.0).sin()
+    }
+
+    #[test]
+    fn interpolation_delays_a_sine_and_is_exact_at_samples() {
+        // A sine at a fifth of the sampling rate, read a third of a sample late.
+        let wave = |x: f64| (std::f64::consts::TAU * 0.2 * x).sin();
+        let series: Vec<Option<f64>> = (0..64).map(|i| Some(wave(i as f64))).collect();
+        for u in [20.0, 20.33, 31.5, 40.9] {
+            let value = interpolate(&series, u).expect("inside");
+            assert!(
+                (value - wave(u)).abs() < 2e-3,
+                "{u}: {value} vs {}",
+                wave(u)
+            );
+        }
+        assert_eq!(
+            interpolate(&series, 3.5),
+            None,
+            "needs eight samples before"
+        );
+        assert_eq!(interpolate(&series, 63.0), series[63]);
+        let mut gap = series.clone();
+        gap[25] = None;
+        assert_eq!(interpolate(&gap, 22.5), None, "a gap inside the window");
+    }
+
+    #[test]
+    fn a_known_shift_is_recovered_with_its_sign() {
+        for shift in [-2.3, 0.3, 2.3, 7.6] {
+            let times: Vec<f64> = (0..3600).map(f64::from).collect();
+            let reference: Vec<f64> = times.iter().map(|&t| field(t)).collect();
+            // The candidate writes at t the field of t − shift: events appear later.
+            let candidate: Vec<f64> = times
+                .iter()
+                .map(|&t| 1.0003 * field(t - shift) + 4.0)
+                .collect();
+            let found = estimate_time_shift(&times, &reference, &candidate, true).expect("shift");
+            assert!((found.shift_s - shift).abs() < 0.01, "{shift}: {found:?}");
+            assert!(found.resolvable, "{found:?}");
+            assert_eq!(found.cadence_s, 1.0);
+        }
+    }
+
+    #[test]
+    fn unrelated_series_have_no_shift() {
+        let times: Vec<f64> = (0..600).map(f64::from).collect();
+        let reference: Vec<f64> = times.iter().map(|&t| field(t)).collect();
+        let flat = vec![21_000.0; 600];
+        assert_eq!(
+            estimate_time_shift(&times, &reference, &flat, true),
+            Err(NoShift::Uncorrelated)
+        );
+        let uneven = [0.0, 1.0, 1.7, 3.0];
+        assert_eq!(
+            estimate_time_shift(&uneven, &[1.0; 4], &[1.0; 4], true),
+            Err(NoShift::Irregular)
+        );
+    }
+}
