@@ -53,7 +53,7 @@ fn column(relative: &str, element: &str) -> Vec<f64> {
 
 /// The field between the samples by Lanczos interpolation over 64 samples either side: close to
 /// the band-limited ideal, and a different rule from the estimator's own (a Hann-windowed sinc
-/// over 8), so that the test does not grade the estimator by its own rule. (A shorter Lanczos,
+/// over 4), so that the test does not grade the estimator by its own rule. (A shorter Lanczos,
 /// a = 3, is itself off by a percent of the shift at these frequencies.)
 fn lanczos(series: &[f64], u: f64) -> Option<f64> {
     let a: i64 = 64;

@@ -1,7 +1,8 @@
 //! The Compare page in a real browser against the real binary: a real BOU day (the USGS
 //! minute file of January 2016) against a copy whose H is scaled by 1.0005 and shifted by
 //! 3 nT shows the known ratio in its table, within the error it states, and the same numbers
-//! as the shared core computes natively; a day the server recorded from the simulator,
+//! as the shared core computes natively, with the clock shift it finds (none) and, asked to,
+//! the clocks aligned before the fit; a day the server recorded from the simulator,
 //! compared with a few minutes of itself, is said to be not resolvable rather than precise;
 //! a file that is not IAGA-2002 and two days that do not overlap get a clear message.
 //! Screenshots are saved under `target/test-artifacts/browser_compare*/`.
@@ -162,6 +163,40 @@ async fn a_real_day_against_a_scaled_copy_shows_the_known_ratio() {
                 "mean difference {mean} on the page, {} in the core",
                 h.mean_difference
             );
+            // The clock shift the core finds: none, the copy keeps the reference's times.
+            let shift_cell = text_of(&c, "#before-stats tr[data-element='H'] td.shift", 5).await?;
+            let shown_shift = number(&shift_cell, 0).context("shift")?;
+            let core_shift = h.time_shift_s.context("the core finds a shift")?;
+            let shift_error = h.time_shift_std_error_s.context("and its error")?;
+            ensure!(
+                (shown_shift - core_shift).abs() < 0.006,
+                "the page shows a shift of {shift_cell:?}, the core {core_shift}"
+            );
+            ensure!(
+                core_shift.abs() <= 2.0 * shift_error && shift_error < 6.0,
+                "a copy on the same clock shows {core_shift} ± {shift_error} s"
+            );
+            // Asked to, the page moves the candidate by it before the fit, and says so.
+            c.find(Locator::Id("before-align-time"))
+                .await?
+                .click()
+                .await?;
+            let mut aligned = String::new();
+            for _ in 0..50 {
+                aligned = text_of(&c, "#before-stats tr[data-verdict='H']", 5).await?;
+                if aligned.contains("was moved by it before the fit") {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+            ensure!(
+                aligned.contains("was moved by it before the fit"),
+                "aligning the clocks is not said: {aligned:?}"
+            );
+            c.find(Locator::Id("before-align-time"))
+                .await?
+                .click()
+                .await?;
             // The plots are painted: the candidate's trace and the difference.
             for (selector, rgb) in [
                 ("#before-overlay-H", (0xb3, 0x26, 0x1e)),

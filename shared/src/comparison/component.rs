@@ -359,16 +359,13 @@ pub fn compare_timed(
         _ => None,
     };
     let curves = basis.as_ref().map(|(basis, times)| {
-        let on_reference = basis.coefficients(times, |i| reference[i] - mean_x);
-        let on_candidate = basis.coefficients(times, |i| candidate[i] - mean_y);
-        (on_reference, on_candidate)
+        basis.coefficients_of_two(times, |i| reference[i] - mean_x, |i| candidate[i] - mean_y)
     });
     // The two curves at every time, once: every error below passes over them again.
     let (reference_curve, candidate_curve): (Vec<f64>, Vec<f64>) = match (&basis, &curves) {
-        (Some((basis, times)), Some((on_reference, on_candidate))) => times
-            .iter()
-            .map(|&t| (basis.value(t, on_reference), basis.value(t, on_candidate)))
-            .unzip(),
+        (Some((basis, times)), Some((on_reference, on_candidate))) => {
+            basis.values_of_two(times, on_reference, on_candidate)
+        }
         _ => (Vec::new(), Vec::new()),
     };
     let reference_curve = |i: usize| reference_curve.get(i).copied().unwrap_or(0.0);

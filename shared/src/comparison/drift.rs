@@ -58,25 +58,30 @@ impl DriftBasis {
         };
         let columns = basis.columns();
         let mean_t = times_s.iter().sum::<f64>() / times_s.len() as f64;
-        let mut gram = DMatrix::<f64>::zeros(columns, columns);
+        // The upper triangle of ZᵀZ in a flat array: the inner loop over a row's tail is
+        // the whole cost of a month's curve (thirty-two columns, forty thousand rows).
+        let mut upper = vec![0.0; columns * columns];
         let mut on_time = DVector::<f64>::zeros(columns);
         let mut stt = 0.0;
         for &t in times_s {
             let row = basis.row(t);
             let row = &row[..columns];
-            for a in 0..columns {
-                on_time[a] += (t - mean_t) * row[a];
-                for b in a..columns {
-                    gram[(a, b)] += row[a] * row[b];
+            let dt = t - mean_t;
+            for (a, &ra) in row.iter().enumerate() {
+                on_time[a] += dt * ra;
+                for (acc, &rb) in upper[a * columns + a..(a + 1) * columns]
+                    .iter_mut()
+                    .zip(&row[a..])
+                {
+                    *acc += ra * rb;
                 }
             }
-            stt += (t - mean_t) * (t - mean_t);
+            stt += dt * dt;
         }
-        for a in 0..columns {
-            for b in 0..a {
-                gram[(a, b)] = gram[(b, a)];
-            }
-        }
+        let gram = DMatrix::<f64>::from_fn(columns, columns, |a, b| {
+            let (low, high) = if a <= b { (a, b) } else { (b, a) };
+            upper[low * columns + high]
+        });
         basis.gram_inverse = gram.clone().try_inverse()?;
         basis.gram = gram;
         basis.slope_weights = on_time / stt;
@@ -115,31 +120,74 @@ impl DriftBasis {
         row
     }
 
+    /// The least-squares coefficients of `a(i)` and of `b(i)` on the basis at `times_s`, in
+    /// one pass.
+    pub(crate) fn coefficients_of_two(
+        &self,
+        times_s: &[f64],
+        a: impl Fn(usize) -> f64,
+        b: impl Fn(usize) -> f64,
+    ) -> (DVector<f64>, DVector<f64>) {
+        let columns = self.columns();
+        let (mut right_a, mut right_b) = (vec![0.0; columns], vec![0.0; columns]);
+        for (i, &t) in times_s.iter().enumerate() {
+            let row = self.row(t);
+            let (va, vb) = (a(i), b(i));
+            for ((ra, rb), z) in right_a
+                .iter_mut()
+                .zip(right_b.iter_mut())
+                .zip(&row[..columns])
+            {
+                *ra += z * va;
+                *rb += z * vb;
+            }
+        }
+        (
+            &self.gram_inverse * DVector::from_vec(right_a),
+            &self.gram_inverse * DVector::from_vec(right_b),
+        )
+    }
+
     /// The least-squares coefficients of `value(i)` on the basis at `times_s`.
+    #[cfg(test)]
     pub(crate) fn coefficients(
         &self,
         times_s: &[f64],
         value: impl Fn(usize) -> f64,
     ) -> DVector<f64> {
-        let columns = self.columns();
-        let mut right = DVector::<f64>::zeros(columns);
-        for (i, &t) in times_s.iter().enumerate() {
-            let row = self.row(t);
-            let v = value(i);
-            for (r, z) in right.iter_mut().zip(&row[..columns]) {
-                *r += z * v;
-            }
-        }
-        &self.gram_inverse * right
+        self.coefficients_of_two(times_s, &value, |_| 0.0).0
     }
 
     /// The curve with `coefficients` at time `t`.
+    #[cfg(test)]
     pub(crate) fn value(&self, t: f64, coefficients: &DVector<f64>) -> f64 {
         let row = self.row(t);
         row.iter()
             .zip(coefficients.iter())
             .map(|(z, c)| z * c)
             .sum()
+    }
+
+    /// The two curves at every time of `times_s`, in one pass.
+    pub(crate) fn values_of_two(
+        &self,
+        times_s: &[f64],
+        a: &DVector<f64>,
+        b: &DVector<f64>,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let columns = self.columns();
+        times_s
+            .iter()
+            .map(|&t| {
+                let row = self.row(t);
+                let (mut va, mut vb) = (0.0, 0.0);
+                for ((z, ca), cb) in row[..columns].iter().zip(a.iter()).zip(b.iter()) {
+                    va += z * ca;
+                    vb += z * cb;
+                }
+                (va, vb)
+            })
+            .unzip()
     }
 
     /// The least-squares slope per day of a curve with `coefficients` over the record.

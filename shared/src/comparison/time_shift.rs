@@ -95,49 +95,56 @@ impl Grid {
     }
 }
 
-/// Samples either side of a point the interpolation reads.
-pub const INTERPOLATION_HALF_WIDTH: i64 = 8;
+/// Samples either side of a point the search for the shift reads: four suffice on the
+/// smoothed series (below a quarter of the sampling rate, a gain within 0.7 % that is the same
+/// at every point of a fit and so scales the derivative's coefficient without moving its root);
+/// eight gave the same shifts on the tests' data to a thousandth of a second, at twice the cost.
+pub const SEARCH_HALF_WIDTH: usize = 4;
+/// Samples either side of a point the aligned candidate is read with: its values enter the
+/// scale ratio, so the gain must be flat (within 0.1 % to a fifth of the sampling rate).
+pub const ALIGN_HALF_WIDTH: usize = 16;
 
-/// The value of `series` at the fractional index `u`, by a Hann-windowed sinc over the
-/// [`INTERPOLATION_HALF_WIDTH`] samples either side (weights normalised to sum to one; exact at
-/// whole indices); `None` without all of them. A delay of a band-limited signal is a sinc
+/// The value of `series` at the fractional index `u`, by a Hann-windowed sinc over
+/// `half_width` samples either side (weights normalised to sum to one; exact at whole
+/// indices); `None` without all of them. A delay of a band-limited signal is a sinc
 /// interpolation; a cubic through four samples, tried first, lags by a percent of the shift on
 /// one-second data filtered at 0.3 Hz, more than the shift's statistical error.
 #[cfg(test)]
-pub(crate) fn interpolate(series: &[Option<f64>], u: f64) -> Option<f64> {
-    Fraction::of(u).read(series, u.floor() as i64)
+pub(crate) fn interpolate(series: &[Option<f64>], u: f64, half_width: usize) -> Option<f64> {
+    Fraction::of(u, half_width).read(series, u.floor() as i64)
 }
 
 /// The interpolation's weights for one fractional part: every point of a fit at one shift
 /// reads the series at the same fraction, so the weights are computed once per fit.
 pub(crate) struct Fraction {
-    /// `None`: a whole index, read as it is.
-    weights: Option<[f64; 2 * INTERPOLATION_HALF_WIDTH as usize]>,
+    /// Empty: a whole index, read as it is.
+    weights: Vec<f64>,
 }
 
 impl Fraction {
-    /// The weights for reading at `i + (u − ⌊u⌋)`.
-    pub(crate) fn of(u: f64) -> Fraction {
+    /// The weights for reading at `i + (u − ⌊u⌋)` over `half_width` samples either side.
+    pub(crate) fn of(u: f64, half_width: usize) -> Fraction {
         let s = u - u.floor();
         if s == 0.0 {
-            return Fraction { weights: None };
+            return Fraction {
+                weights: Vec::new(),
+            };
         }
-        let half = INTERPOLATION_HALF_WIDTH as f64;
-        let mut weights = [0.0; 2 * INTERPOLATION_HALF_WIDTH as usize];
-        for (n, w) in weights.iter_mut().enumerate() {
-            // Tap n is the sample at offset n − half + 1 from the floor.
-            let x = s - (n as f64 - half + 1.0);
-            let p = std::f64::consts::PI * x;
-            let window = 0.5 * (1.0 + (std::f64::consts::PI * x / half).cos());
-            *w = p.sin() / p * window;
-        }
+        let half = half_width as f64;
+        let mut weights: Vec<f64> = (0..2 * half_width)
+            .map(|n| {
+                // Tap n is the sample at offset n − half + 1 from the floor.
+                let x = s - (n as f64 - half + 1.0);
+                let p = std::f64::consts::PI * x;
+                let window = 0.5 * (1.0 + (std::f64::consts::PI * x / half).cos());
+                p.sin() / p * window
+            })
+            .collect();
         let sum: f64 = weights.iter().sum();
         for w in &mut weights {
             *w /= sum;
         }
-        Fraction {
-            weights: Some(weights),
-        }
+        Fraction { weights }
     }
 
     /// The series read at `floor + fraction`; `None` without every sample the taps need.
@@ -147,12 +154,12 @@ impl Fraction {
                 .ok()
                 .and_then(|j| series.get(j).copied().flatten())
         };
-        let Some(weights) = &self.weights else {
+        if self.weights.is_empty() {
             return at(floor);
-        };
-        let first = floor - INTERPOLATION_HALF_WIDTH + 1;
+        }
+        let first = floor - (self.weights.len() / 2) as i64 + 1;
         let mut sum = 0.0;
-        for (n, w) in weights.iter().enumerate() {
+        for (n, w) in self.weights.iter().enumerate() {
             sum += w * at(first + n as i64)?;
         }
         Some(sum)
@@ -174,20 +181,34 @@ struct Fit {
 }
 
 impl Fit {
-    fn at(grid: &Grid, f: f64, level: (f64, f64), drift: bool) -> Option<Fit> {
+    /// The fit at shift `f`; `keep_points` keeps every point's regressors for the error
+    /// (the search for the root needs only the coefficients).
+    fn at(
+        grid: &Grid,
+        f: f64,
+        (level, drift): ((f64, f64), bool),
+        keep_points: bool,
+        shifted: &mut Vec<Option<f64>>,
+    ) -> Option<Fit> {
         let n = grid.candidate.len();
         let days = grid.cadence_s / 86_400.0;
         let middle = n as f64 / 2.0;
-        let mut points = Vec::with_capacity(n);
-        let fraction = Fraction::of(-f);
+        // The reference read at k − f for every k, once: the point's value and its two
+        // neighbours for the derivative.
+        let fraction = Fraction::of(-f, SEARCH_HALF_WIDTH);
         let whole = (-f).floor() as i64;
+        shifted.clear();
+        shifted.extend((0..n).map(|k| fraction.read(&grid.reference, k as i64 + whole)));
+        let mut points = Vec::with_capacity(if keep_points { n } else { 0 });
+        let mut normal = SMatrix::<f64, 4, 4>::zeros();
+        let mut right = SVector::<f64, 4>::zeros();
+        let mut count = 0usize;
         for (k, c) in grid.candidate.iter().enumerate() {
             let Some(c) = c else { continue };
-            let floor = k as i64 + whole;
             let (Some(x), Some(before), Some(after)) = (
-                fraction.read(&grid.reference, floor),
-                fraction.read(&grid.reference, floor - 1),
-                fraction.read(&grid.reference, floor + 1),
+                shifted[k],
+                k.checked_sub(1).and_then(|j| shifted[j]),
+                shifted.get(k + 1).copied().flatten(),
             ) else {
                 continue;
             };
@@ -196,17 +217,21 @@ impl Fit {
             } else {
                 0.0
             };
-            points.push(Point {
-                k,
-                regressors: SVector::<f64, 4>::new(1.0, t, x - level.0, (after - before) / 2.0),
-                value: c - level.1,
-            });
+            let regressors = SVector::<f64, 4>::new(1.0, t, x - level.0, (after - before) / 2.0);
+            let value = c - level.1;
+            normal += regressors * regressors.transpose();
+            right += regressors * value;
+            count += 1;
+            if keep_points {
+                points.push(Point {
+                    k,
+                    regressors,
+                    value,
+                });
+            }
         }
-        let mut normal = SMatrix::<f64, 4, 4>::zeros();
-        let mut right = SVector::<f64, 4>::zeros();
-        for p in &points {
-            normal += p.regressors * p.regressors.transpose();
-            right += p.regressors * p.value;
+        if count <= 8 {
+            return None;
         }
         if !drift {
             // The time column is all zero: keep the system regular without it.
@@ -272,25 +297,29 @@ impl Fit {
 /// The whole-sample lag, within ±[`MAX_LAG`], whose first differences correlate best, with
 /// that correlation.
 fn coarse_lag(grid: &Grid) -> Option<(i64, f64)> {
-    let n = grid.candidate.len() as i64;
-    let diff = |series: &[Option<f64>], k: i64| -> Option<f64> {
-        let at = |j: i64| {
-            usize::try_from(j)
-                .ok()
-                .and_then(|j| series.get(j).copied().flatten())
-        };
-        Some(at(k)? - at(k - 1)?)
+    // First differences once, NaN where either sample is missing.
+    let differences = |series: &[Option<f64>]| -> Vec<f64> {
+        std::iter::once(f64::NAN)
+            .chain(series.windows(2).map(|w| match (w[0], w[1]) {
+                (Some(a), Some(b)) => b - a,
+                _ => f64::NAN,
+            }))
+            .collect()
     };
+    let (dc, dr) = (differences(&grid.candidate), differences(&grid.reference));
+    let n = dc.len() as i64;
     let most = MAX_LAG.min(n / 10);
     let mut best: Option<(i64, f64)> = None;
     for lag in -most..=most {
         let (mut cc, mut c2, mut r2) = (0.0, 0.0, 0.0);
-        for k in 1..n {
-            if let (Some(dc), Some(dr)) = (diff(&grid.candidate, k), diff(&grid.reference, k - lag))
-            {
-                cc += dc * dr;
-                c2 += dc * dc;
-                r2 += dr * dr;
+        // Candidate k against reference k − lag, over the k both have.
+        let from = lag.max(0) as usize;
+        let to = (n + lag.min(0)) as usize;
+        for (c, r) in dc[from..to].iter().zip(&dr[(from as i64 - lag) as usize..]) {
+            if c.is_finite() && r.is_finite() {
+                cc += c * r;
+                c2 += c * c;
+                r2 += r * r;
             }
         }
         let correlation = cc / (c2 * r2).sqrt();
@@ -345,30 +374,31 @@ pub fn estimate_time_shift(
     estimate_on_grid(&grid, drift)
 }
 
-/// `series` through the binomial filter `[1, 4, 6, 4, 1]/16` (`None` where a neighbour is
-/// missing): the same symmetric filter on both series keeps the delay between them and takes
-/// away the content near the Nyquist frequency, where a delay between samples is not defined
-/// by the samples (interpolators disagree there by hundredths of a sample).
+/// `series` through the binomial filter `[1, 4, 6, 4, 1]/16` twice — the nine binomial
+/// weights of order 8 in one pass (`None` where a neighbour is missing): the same symmetric
+/// filter on both series keeps the delay between them and takes away the content near the
+/// Nyquist frequency, where a delay between samples is not defined by the samples
+/// (interpolators disagree there by hundredths of a sample). The response falls to 6 % at a
+/// quarter of the sampling rate.
 fn smoothed(series: &[Option<f64>]) -> Vec<Option<f64>> {
-    const WEIGHTS: [f64; 5] = [1.0, 4.0, 6.0, 4.0, 1.0];
+    const WEIGHTS: [f64; 9] = [1.0, 8.0, 28.0, 56.0, 70.0, 56.0, 28.0, 8.0, 1.0];
     (0..series.len())
         .map(|k| {
             let mut sum = 0.0;
             for (j, w) in WEIGHTS.iter().enumerate() {
-                let index = (k + j).checked_sub(2)?;
+                let index = (k + j).checked_sub(4)?;
                 sum += w * (*series.get(index)?)?;
             }
-            Some(sum / 16.0)
+            Some(sum / 256.0)
         })
         .collect()
 }
 
 pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, NoShift> {
-    // Twice: the response falls to 6 % at a quarter of the sampling rate.
     let grid = &Grid {
         cadence_s: grid.cadence_s,
-        reference: smoothed(&smoothed(&grid.reference)),
-        candidate: smoothed(&smoothed(&grid.candidate)),
+        reference: smoothed(&grid.reference),
+        candidate: smoothed(&grid.candidate),
     };
     let (lag, correlation) = coarse_lag(grid).ok_or(NoShift::Uncorrelated)?;
     if correlation <= 0.1 {
@@ -382,7 +412,9 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
         sum / count.max(1) as f64
     };
     let level = (mean(&grid.reference), mean(&grid.candidate));
-    let fit = |f: f64| Fit::at(grid, f, level, drift).filter(|fit| fit.points.len() > 8);
+    // One buffer for the shifted reference of every fit.
+    let mut scratch = Vec::with_capacity(grid.reference.len());
+    let mut fit = |f: f64| Fit::at(grid, f, (level, drift), false, &mut scratch);
     // Newton steps with the measured slope of γ (the secant), within a sample of the lag.
     let (low, high) = (lag as f64 - 1.5, lag as f64 + 1.5);
     let mut f = lag as f64;
@@ -393,7 +425,8 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
             break;
         }
         let next = (f - current.gamma() / slope).clamp(low, high);
-        if (next - f).abs() < 1e-6 {
+        // A ten-thousandth of a sample: far below any error the data give.
+        if (next - f).abs() < 1e-4 {
             break;
         }
         let moved = fit(next).ok_or(NoShift::TooFew)?;
@@ -411,7 +444,8 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
         fit(f + h).ok_or(NoShift::TooFew)?,
     );
     let g = (after.gamma() - before.gamma()) / (2.0 * h);
-    let std_error = current.gamma_std_error() / g.abs();
+    let at_root = Fit::at(grid, f, (level, drift), true, &mut Vec::new()).ok_or(NoShift::TooFew)?;
+    let std_error = at_root.gamma_std_error() / g.abs();
     let cadence_s = grid.cadence_s;
     let std_error_s = if std_error.is_finite() {
         std_error * cadence_s
@@ -431,7 +465,7 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
 /// interpolation needs.
 pub(crate) fn aligned(grid: &Grid, start_s: f64, shift_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let f = shift_s / grid.cadence_s;
-    let fraction = Fraction::of(f);
+    let fraction = Fraction::of(f, ALIGN_HALF_WIDTH);
     let whole = f.floor() as i64;
     let (mut times, mut reference, mut candidate) = (Vec::new(), Vec::new(), Vec::new());
     for (k, r) in grid.reference.iter().enumerate() {
@@ -455,26 +489,37 @@ mod tests {
 
     #[test]
     fn interpolation_delays_a_sine_and_is_exact_at_samples() {
-        // A sine at a fifth of the sampling rate, read a third of a sample late.
-        let wave = |x: f64| (std::f64::consts::TAU * 0.2 * x).sin();
-        let series: Vec<Option<f64>> = (0..64).map(|i| Some(wave(i as f64))).collect();
-        for u in [20.0, 20.33, 31.5, 40.9] {
-            let value = interpolate(&series, u).expect("inside");
-            assert!(
-                (value - wave(u)).abs() < 2e-3,
-                "{u}: {value} vs {}",
-                wave(u)
-            );
+        let sine = |frequency: f64| move |x: f64| (std::f64::consts::TAU * frequency * x).sin();
+        let samples = |wave: &dyn Fn(f64) -> f64| -> Vec<Option<f64>> {
+            (0..64).map(|i| Some(wave(i as f64))).collect()
+        };
+        // The aligning width at a fifth of the sampling rate; the search's at a tenth (what
+        // the smoothing leaves), within the gains their constants state.
+        for (half_width, frequency, tolerance) in [
+            (ALIGN_HALF_WIDTH, 0.2, 1e-3),
+            (SEARCH_HALF_WIDTH, 0.1, 7e-3),
+        ] {
+            let wave = sine(frequency);
+            let series = samples(&wave);
+            for u in [20.0, 20.33, 31.5, 40.9] {
+                let value = interpolate(&series, u, half_width).expect("inside");
+                assert!(
+                    (value - wave(u)).abs() < tolerance,
+                    "{half_width}, {u}: {value} vs {}",
+                    wave(u)
+                );
+            }
         }
+        let series = samples(&sine(0.1));
         assert_eq!(
-            interpolate(&series, 3.5),
+            interpolate(&series, 2.5, 4),
             None,
-            "needs eight samples before"
+            "needs four samples before"
         );
-        assert_eq!(interpolate(&series, 63.0), series[63]);
+        assert_eq!(interpolate(&series, 63.0, 4), series[63]);
         let mut gap = series.clone();
         gap[25] = None;
-        assert_eq!(interpolate(&gap, 22.5), None, "a gap inside the window");
+        assert_eq!(interpolate(&gap, 22.5, 4), None, "a gap inside the window");
     }
 
     #[test]

@@ -39,6 +39,7 @@ fn compare(
     candidate: &Loaded,
     pairs: &[ElementPair],
     any_station: bool,
+    align_time: bool,
 ) -> Result<Outcome, String> {
     if pairs.is_empty() {
         return Err(t("compare.error.no_pairs"));
@@ -46,6 +47,7 @@ fn compare(
     // A conversion's station code is only its label: it stands beside the reference.
     let precision = Precision {
         any_station: any_station || candidate.converted,
+        align_time,
         ..Precision::default()
     };
     let report = compare_iaga_with(&reference.file, &candidate.file, pairs, &precision)
@@ -94,6 +96,7 @@ pub fn ComparisonSide(
     let loading = RwSignal::new(false);
     let pairs = RwSignal::new(Vec::<ElementPair>::new());
     let any_station = RwSignal::new(false);
+    let align_time = RwSignal::new(false);
 
     // A 10 Hz candidate is converted at the reference's cadence, again whenever it changes.
     let reference_cadence =
@@ -136,7 +139,8 @@ pub fn ComparisonSide(
     let outcome = Memo::new(move |_| {
         let (r, c) = (reference.get()?, candidate.get()?);
         let any_station = any_station.get();
-        Some(pairs.with(|pairs| compare(&r, &c, pairs, any_station)))
+        let align_time = align_time.get();
+        Some(pairs.with(|pairs| compare(&r, &c, pairs, any_station, align_time)))
     });
 
     Effect::new(move |_| {
@@ -295,6 +299,12 @@ pub fn ComparisonSide(
                             <span>{move || t("compare.any_station")}</span>
                         </label>
                     })}
+                    <label class="check">
+                        <input type="checkbox" id=format!("{side}-align-time")
+                            prop:checked=move || align_time.get()
+                            on:change=move |ev| align_time.set(event_target_checked(&ev)) />
+                        <span>{move || t("compare.align_time")}</span>
+                    </label>
                 }),
                 _ => None,
             }}

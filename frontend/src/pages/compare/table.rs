@@ -1,7 +1,8 @@
 //! The core's statistics of one comparison, one row per compared pair: mean and standard
 //! deviation of the difference, the scale ratio with its standard error in ppm, the offset,
-//! the correlation and the fit RMS, and the verdict in words (a ratio these data cannot
-//! resolve is said to be so, never shown as a precise number).
+//! the correlation and the fit RMS, the clock offset found from the data, and the verdict in
+//! words (a ratio or a shift these data cannot resolve is said to be so, never shown as a
+//! precise number).
 
 use leptos::prelude::*;
 use taratura_shared::comparison::ComparisonReport;
@@ -40,6 +41,17 @@ pub fn StatisticsTable(side: &'static str, report: ComparisonReport) -> impl Int
             } else {
                 format!("± {:.0}", s.scale_ratio_std_error * 1e6)
             };
+            // The clock offset: a number with its error where the data resolve it, the error
+            // alone where they do not, a dash where none could be estimated.
+            let shift = match (s.time_shift_s, s.time_shift_std_error_s) {
+                (Some(shift), Some(error)) if s.time_shift_resolvable => {
+                    // No "−0.00": a shift that rounds to zero is shown as zero.
+                    let shift = if shift.abs() < 0.005 { 0.0 } else { shift };
+                    format!("{shift:+.2} ± {error:.2}")
+                }
+                (Some(_), Some(error)) => format!("± {error:.2}"),
+                _ => "—".to_string(),
+            };
             let correlation = s
                 .correlation
                 .map_or_else(|| "—".to_string(), |c| format!("{c:.6}"));
@@ -54,12 +66,15 @@ pub fn StatisticsTable(side: &'static str, report: ComparisonReport) -> impl Int
                     <td class="num">{fixed(s.offset, 2)}</td>
                     <td class="num">{correlation}</td>
                     <td class="num">{fixed(s.fit_rms, 3)}</td>
+                    <td class="num shift">{shift}</td>
                 </tr>
                 // The verdict in words, under its numbers, across the table: a sentence, not
-                // a cell to squeeze.
+                // a cell to squeeze. Where the table scrolls sideways (a tablet), the sentence
+                // stays in view and wraps at the visible width (compare.css).
                 <tr class="verdict-row" data-verdict=e.candidate_element.clone()>
-                    <td></td>
-                    <td colspan="8" class=verdict_class>{s.verdict.clone()}</td>
+                    <td colspan="10" class=verdict_class>
+                        <div class="verdict-text">{s.verdict.clone()}</div>
+                    </td>
                 </tr>
             }
         })
@@ -98,6 +113,7 @@ pub fn StatisticsTable(side: &'static str, report: ComparisonReport) -> impl Int
                         <th scope="col">{move || t("compare.col.offset")}</th>
                         <th scope="col">{move || t("compare.col.correlation")}</th>
                         <th scope="col">{move || t("compare.col.rms")}</th>
+                        <th scope="col">{move || t("compare.col.shift")}</th>
                     </tr>
                 </thead>
                 <tbody>{rows}</tbody>
