@@ -415,11 +415,13 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
     // One buffer for the shifted reference of every fit.
     let mut scratch = Vec::with_capacity(grid.reference.len());
     let mut fit = |f: f64| Fit::at(grid, f, (level, drift), false, &mut scratch);
-    // Newton steps with the measured slope of γ (the secant), within a sample of the lag.
+    // Newton steps with the measured slope of γ (the secant), within a sample of the lag. γ
+    // is nearly linear in f over a sample, so two or three steps reach the root.
     let (low, high) = (lag as f64 - 1.5, lag as f64 + 1.5);
     let mut f = lag as f64;
     let mut current = fit(f).ok_or(NoShift::TooFew)?;
     let mut slope = current.scale();
+    let mut measured_slope = None;
     for _ in 0..40 {
         if slope == 0.0 || !slope.is_finite() {
             break;
@@ -433,17 +435,21 @@ pub(crate) fn estimate_on_grid(grid: &Grid, drift: bool) -> Result<TimeShift, No
         let measured = (moved.gamma() - current.gamma()) / (next - f);
         if measured.is_finite() && measured != 0.0 {
             slope = measured;
+            measured_slope = Some(measured);
         }
         f = next;
         current = moved;
     }
-    // The slope at the root, measured across it, and the error of γ there.
-    let h = 0.05;
-    let (before, after) = (
-        fit(f - h).ok_or(NoShift::TooFew)?,
-        fit(f + h).ok_or(NoShift::TooFew)?,
-    );
-    let g = (after.gamma() - before.gamma()) / (2.0 * h);
+    // The slope at the root: the last secant, which spans the root's neighbourhood; measured
+    // across a twentieth of a sample when the first guess was already the root.
+    let g = match measured_slope {
+        Some(g) => g,
+        None => {
+            let h = 0.05;
+            let after = fit(f + h).ok_or(NoShift::TooFew)?;
+            (after.gamma() - current.gamma()) / h
+        }
+    };
     let at_root = Fit::at(grid, f, (level, drift), true, &mut Vec::new()).ok_or(NoShift::TooFew)?;
     let std_error = at_root.gamma_std_error() / g.abs();
     let cadence_s = grid.cadence_s;
