@@ -33,7 +33,16 @@ async fn get_ok(path: &str) -> Result<String, String> {
         .await
         .map_err(|e| format!("cannot reach the server: {e}"))?;
     if !response.ok() {
-        return Err(format!("{path}: HTTP {}", response.status()));
+        // The server's words ("not logged in"), as every other request shows them; the bare
+        // status only where the answer has none.
+        let status = response.status();
+        let message = response
+            .text()
+            .await
+            .ok()
+            .and_then(|text| error_text(&text))
+            .unwrap_or_else(|| format!("{path}: HTTP {status}"));
+        return Err(message);
     }
     response
         .text()

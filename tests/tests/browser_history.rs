@@ -75,6 +75,20 @@ async fn an_instrument_calibrated_three_times_shows_its_trend_and_certificate() 
     browser
         .check(|c| async move {
             set_viewport(&c, LAPTOP).await?;
+            // Logged out, the page says why it shows nothing, in the server's words.
+            c.goto(&server.url("/history")).await?;
+            let refusal = c
+                .wait()
+                .at_most(Duration::from_secs(20))
+                .for_element(Locator::Css("p.bad[role='alert']"))
+                .await
+                .context("no word on the logged-out History page")?
+                .text()
+                .await?;
+            ensure!(
+                refusal.contains("not logged in") && !refusal.contains("HTTP 401"),
+                "the logged-out History page says {refusal:?}"
+            );
             log_in(&c, &server.url("/history"), "admin", &server.admin_password).await?;
             // Found by its serial number, opened.
             c.wait()
