@@ -33,16 +33,7 @@ async fn get_ok(path: &str) -> Result<String, String> {
         .await
         .map_err(|e| format!("cannot reach the server: {e}"))?;
     if !response.ok() {
-        // The server's words ("not logged in"), as every other request shows them; the bare
-        // status only where the answer has none.
-        let status = response.status();
-        let message = response
-            .text()
-            .await
-            .ok()
-            .and_then(|text| error_text(&text))
-            .unwrap_or_else(|| format!("{path}: HTTP {status}"));
-        return Err(message);
+        return Err(refusal(response, &format!("{path}: ")).await);
     }
     response
         .text()
@@ -95,14 +86,7 @@ async fn send_ok(
         .await
         .map_err(|e| format!("cannot reach the server: {e}"))?;
     if !response.ok() {
-        let status = response.status();
-        let message = response
-            .text()
-            .await
-            .ok()
-            .and_then(|text| error_text(&text))
-            .unwrap_or_else(|| format!("HTTP {status}"));
-        return Err(message);
+        return Err(refusal(response, "").await);
     }
     if response.status() == 204 {
         return Ok(None);
@@ -112,6 +96,18 @@ async fn send_ok(
         .await
         .map(Some)
         .map_err(|e| format!("{path}: unexpected answer: {e}"))
+}
+
+/// The message for an error answer: the server's words ("not logged in"), the bare status
+/// only where the answer has none (after `prefix`). Not generic, like the requests.
+async fn refusal(response: gloo_net::http::Response, prefix: &str) -> String {
+    let status = response.status();
+    response
+        .text()
+        .await
+        .ok()
+        .and_then(|text| error_text(&text))
+        .unwrap_or_else(|| format!("{prefix}HTTP {status}"))
 }
 
 /// The `error` text of an error answer (`{"error": "…"}`).

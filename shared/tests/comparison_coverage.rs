@@ -8,66 +8,12 @@
 //! The drifts are what two real fluxgates show from their temperature coefficients: a linear
 //! part of up to 1 nT a month and a wander of up to 0.3 nT over periods of days to weeks.
 
-use std::path::PathBuf;
-
 use taratura_shared::comparison::{Precision, compare_timed};
-use taratura_shared::iaga::parse_iaga;
 
-/// splitmix64: a small deterministic generator, so the draws are the same on every run.
-struct Draws(u64);
-
-impl Draws {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, low: f64, high: f64) -> f64 {
-        low + (high - low) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn gauss(&mut self) -> f64 {
-        let u = self.uniform(f64::MIN_POSITIVE, 1.0);
-        let v = self.uniform(0.0, 1.0);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+use crate::iaga_fixture::{Element, element as fixture};
+use crate::vector_support::Draws;
 
 const MONTH_S: f64 = 30.0 * 86_400.0;
-
-/// One element of a fixture file: the times (s from the first record) and values present.
-struct Element {
-    name: &'static str,
-    times_s: Vec<f64>,
-    values: Vec<f64>,
-}
-
-fn fixture(relative: &str, element: &'static str) -> Element {
-    let path =
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures")).join(relative);
-    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let file = parse_iaga(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let column = file
-        .header
-        .elements
-        .iter()
-        .position(|e| e.ends_with(element))
-        .unwrap_or_else(|| panic!("{relative} has no {element}"));
-    let start = file.records[0].time;
-    let (mut times_s, mut values) = (Vec::new(), Vec::new());
-    for record in &file.records {
-        if let Some(value) = record.values[column].value() {
-            times_s.push((record.time - start).as_seconds_f64());
-            values.push(value);
-        }
-    }
-    Element {
-        name: element,
-        times_s,
-        values,
-    }
-}
 
 /// What a draw puts into the candidate besides the scale and the offset.
 #[derive(Clone, Copy, PartialEq, Debug)]

@@ -4,51 +4,34 @@
 //! within its stated error — over many draws, within ±2 errors 90–98 % of the time — and a
 //! quiet record must say that it cannot resolve one.
 
-use std::path::PathBuf;
+use taratura_shared::comparison::{
+    ComponentComparison, Precision, compare_timed, estimate_time_shift,
+};
 
-use taratura_shared::comparison::{Precision, compare_timed, estimate_time_shift};
-use taratura_shared::iaga::parse_iaga;
+use crate::vector_support::Draws;
 
-/// splitmix64, as in the coverage tests: the same draws on every run.
-struct Draws(u64);
-
-impl Draws {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, low: f64, high: f64) -> f64 {
-        low + (high - low) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn gauss(&mut self) -> f64 {
-        let u = self.uniform(f64::MIN_POSITIVE, 1.0);
-        let v = self.uniform(0.0, 1.0);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
+/// The values of `element` of a fixture that has no gaps, one a second.
+fn column(relative: &str, element: &'static str) -> Vec<f64> {
+    let e = crate::iaga_fixture::element(relative, element);
+    assert!(
+        e.times_s.windows(2).all(|w| w[1] - w[0] == 1.0),
+        "{relative}: a gap in {element}"
+    );
+    e.values
 }
 
-fn column(relative: &str, element: &str) -> Vec<f64> {
-    let path =
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures")).join(relative);
-    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let file = parse_iaga(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let index = file
-        .header
-        .elements
-        .iter()
-        .position(|e| e.ends_with(element))
-        .unwrap_or_else(|| panic!("{relative} has no {element}"));
-    file.records
-        .iter()
-        .map(|r| {
-            r.values[index]
-                .value()
-                .unwrap_or_else(|| panic!("{relative}: a gap"))
-        })
-        .collect()
+/// The comparison of the pairs at their times.
+fn compare(
+    times: &[f64],
+    reference: &[f64],
+    candidate: &[f64],
+    align_time: bool,
+) -> ComponentComparison {
+    let precision = Precision {
+        align_time,
+        ..Precision::default()
+    };
+    compare_timed("H", Some(times), reference, candidate, &precision).expect("comparison")
 }
 
 /// The field between the samples by Lanczos interpolation over 64 samples either side: close to
@@ -154,25 +137,8 @@ fn a_shift_aligns_the_series_when_asked() {
     let h = column("magpy/wic20180829_0400-0659vsec.sec", "H");
     let mut draws = Draws(0x5_1F9);
     let (times, reference, candidate) = shifted(&h, 2.3, 0.01, &mut draws);
-    let plain = compare_timed(
-        "H",
-        Some(&times),
-        &reference,
-        &candidate,
-        &Precision::default(),
-    )
-    .expect("comparison");
-    let aligned = compare_timed(
-        "H",
-        Some(&times),
-        &reference,
-        &candidate,
-        &Precision {
-            align_time: true,
-            ..Precision::default()
-        },
-    )
-    .expect("comparison");
+    let plain = compare(&times, &reference, &candidate, false);
+    let aligned = compare(&times, &reference, &candidate, true);
     assert!(aligned.time_aligned && !plain.time_aligned);
     assert_eq!(aligned.time_shift_s, plain.time_shift_s);
     // Moved back, the candidate overlays the reference: the residuals shrink to the noise and
@@ -203,14 +169,7 @@ fn a_quiet_quarter_hour_cannot_resolve_a_shift() {
     let h = column("usgs/BOU20200101vsec.sec", "H");
     let mut draws = Draws(0x5_1FA);
     let (times, reference, candidate) = shifted(&h, 2.3, 0.03, &mut draws);
-    let c = compare_timed(
-        "H",
-        Some(&times),
-        &reference,
-        &candidate,
-        &Precision::default(),
-    )
-    .expect("comparison");
+    let c = compare(&times, &reference, &candidate, false);
     eprintln!("quiet: {}", c.verdict);
     assert!(!c.time_shift_resolvable, "{c:?}");
     assert!(c.time_shift_std_error_s.is_some_and(|e| e > 0.1), "{c:?}");

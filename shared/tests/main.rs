@@ -2,6 +2,7 @@
 //! `json_contract` stays a binary of its own: it is also run with the front end's
 //! `lean-decode` feature, which the others do not need.
 
+mod iaga_fixture;
 mod vector_support;
 
 mod comparison_coverage;

@@ -6,7 +6,7 @@ use super::ComparisonError;
 use super::blocks::{block_count, block_range, block_variance};
 use super::drift::DriftBasis;
 use super::level_order::level_order;
-use super::time_shift::{Grid, NoShift, aligned, estimate_time_shift};
+use super::time_shift::{Grid, NoShift, aligned, estimate_on_grid};
 
 /// Fewer pairs than this give a line through every point and a meaningless spread.
 pub const MIN_PAIRS: usize = 3;
@@ -310,13 +310,17 @@ pub fn compare_timed(
         .unwrap_or_else(|| detect_resolution(candidate));
 
     // The clock offset first: asked to, the candidate is moved by it and compared again.
-    let shift =
-        times_s.map(|times| estimate_time_shift(times, reference, candidate, precision.drift));
-    if let (true, Some(Ok(found)), Some(times)) = (precision.align_time, &shift, times_s)
+    // The pairs laid on their grid once: the shift is found on it, and the alignment reads it.
+    let grid = times_s.map(|times| Grid::of(times, reference, candidate));
+    let shift = grid.as_ref().map(|grid| match grid {
+        Some(grid) => estimate_on_grid(grid, precision.drift),
+        None => Err(NoShift::Irregular),
+    });
+    if let (true, Some(Ok(found)), Some(times), Some(Some(grid))) =
+        (precision.align_time, &shift, times_s, &grid)
         && found.resolvable
-        && let Some(grid) = Grid::of(times, reference, candidate)
     {
-        let (times, reference, candidate) = aligned(&grid, times[0], found.shift_s);
+        let (times, reference, candidate) = aligned(grid, times[0], found.shift_s);
         let unaligned = Precision {
             reference_resolution: Some(q_r),
             candidate_resolution: Some(q_c),
@@ -1223,6 +1227,25 @@ mod tests {
 #[cfg(test)]
 mod drift_tests {
     use super::*;
+
+    #[test]
+    fn a_reference_that_only_ramps_fits_no_drift() {
+        // A day in which the reference rises steadily: a scale and a drift line cannot be told
+        // apart, so none is fitted and the plain line's ratio is reported.
+        let times: Vec<f64> = (0..1440).map(|i| i as f64 * 60.0).collect();
+        let reference: Vec<f64> = times.iter().map(|t| 20_000.0 + t / 600.0).collect();
+        let candidate: Vec<f64> = reference.iter().map(|x| 1.0003 * x + 2.0).collect();
+        let c = compare_timed(
+            "H",
+            Some(&times),
+            &reference,
+            &candidate,
+            &Precision::default(),
+        )
+        .expect("comparison");
+        assert_eq!(c.drift_per_day, None, "{c:?}");
+        assert!((c.scale_ratio - 1.0003).abs() < 1e-9, "{}", c.scale_ratio);
+    }
 
     #[test]
     fn a_smooth_drift_leaves_the_scale_exact() {
